@@ -1,0 +1,824 @@
+"""Configuration objects and the one validation layer of vbi_env.
+
+Every user-facing configuration (bridge, vehicle, road, solver, scenario) is a frozen dataclass
+built with ``from_dict``/``coerce``. Validation happens here, at construction, before any
+computation: a bad value raises :class:`ConfigError` (a ``ValueError``) whose message names the
+field, the value and what is allowed; an unknown key is rejected with the nearest valid key.
+
+All quantities are SI: metres, kilograms, seconds, newtons, pascals, radians, hertz.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from typing import Any
+
+__all__ = [
+    "ROAD_CLASSES",
+    "AxleConfig",
+    "BridgeConfig",
+    "ConfigError",
+    "DampingConfig",
+    "EngineConfig",
+    "LinkSlabConfig",
+    "RoadConfig",
+    "ScenarioConfig",
+    "SegmentConfig",
+    "SolverConfig",
+    "SupportConfig",
+    "VehicleConfig",
+    "config_to_dict",
+]
+
+#: ISO 8608 classes: geometric-mean G_d(n0) in m^3 at n0 = 0.1 cycle/m; limits are x1/2 and x2.
+ROAD_CLASSES: dict[str, float] = {letter: 16e-6 * 4**i for i, letter in enumerate("ABCDEFGH")}
+
+
+class ConfigError(ValueError):
+    """Invalid configuration: the message names the field, the value and what is allowed."""
+
+
+# --------------------------------------------------------------------------------------------
+# primitive checks
+# --------------------------------------------------------------------------------------------
+
+
+def fail(path: str, value: Any, allowed: str) -> None:
+    """Raise a :class:`ConfigError` in the package's standard wording."""
+    raise ConfigError(f"{path} = {value!r} is not allowed: {allowed}")
+
+
+def check_keys(data: Mapping[str, Any], allowed: Iterable[str], path: str) -> None:
+    """Reject unknown keys, suggesting the nearest valid one."""
+    if not isinstance(data, Mapping):
+        fail(path, data, "expected a mapping (dict) of settings")
+    allowed = list(allowed)
+    for key in data:
+        if key not in allowed:
+            near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.5)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ConfigError(
+                f"unknown key {key!r} in {path}{hint} Valid keys: {', '.join(sorted(allowed))}"
+            )
+
+
+def check_choice(path: str, value: Any, choices: Sequence[Any]) -> Any:
+    """Value must be one of ``choices``."""
+    if value not in choices:
+        near = (
+            difflib.get_close_matches(str(value), [str(c) for c in choices], n=1, cutoff=0.5)
+            if isinstance(value, str)
+            else []
+        )
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        fail(path, value, f"must be one of {', '.join(repr(c) for c in choices)}{hint}")
+    return value
+
+
+def check_real(
+    path: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    allow_inf: bool = False,
+    unit: str = "",
+) -> float:
+    """A real number in a range; booleans and non-finite values are rejected."""
+    unit_txt = f" ({unit})" if unit else ""
+    if isinstance(value, bool) or not isinstance(value, int | float) or isinstance(value, complex):
+        try:
+            import numpy as np
+
+            if (
+                isinstance(value, np.generic)
+                and np.isrealobj(value)
+                and not isinstance(value, np.bool_)
+            ):
+                value = float(value)
+            else:
+                raise TypeError
+        except TypeError:
+            fail(path, value, f"must be a real number{unit_txt}")
+    value = float(value)
+    if math.isnan(value) or (math.isinf(value) and not allow_inf):
+        fail(path, value, f"must be a finite real number{unit_txt}")
+    rng = []
+    if low is not None:
+        rng.append(f"{'>' if low_open else '>='} {low:g}")
+        if value < low or (low_open and value == low):
+            fail(path, value, f"must be {' and '.join(rng)}{unit_txt}")
+    if high is not None:
+        rng.append(f"{'<' if high_open else '<='} {high:g}")
+        if value > high or (high_open and value == high):
+            fail(path, value, f"must be {' and '.join(rng)}{unit_txt}")
+    return value
+
+
+def check_positive(path: str, value: Any, unit: str = "", allow_inf: bool = False) -> float:
+    return check_real(path, value, low=0.0, low_open=True, unit=unit, allow_inf=allow_inf)
+
+
+def check_nonnegative(path: str, value: Any, unit: str = "", allow_inf: bool = False) -> float:
+    return check_real(path, value, low=0.0, unit=unit, allow_inf=allow_inf)
+
+
+def check_int(path: str, value: Any, *, low: int | None = None, high: int | None = None) -> int:
+    if isinstance(value, bool):
+        fail(path, value, "must be an integer")
+    try:
+        import numpy as np
+
+        if isinstance(value, np.integer):
+            value = int(value)
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, int):
+        fail(path, value, "must be an integer")
+    if low is not None and value < low:
+        fail(path, value, f"must be an integer >= {low}")
+    if high is not None and value > high:
+        fail(path, value, f"must be an integer <= {high}")
+    return value
+
+
+def check_sequence(path: str, value: Any, *, min_len: int = 0) -> list[Any]:
+    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Iterable):
+        fail(path, value, "must be a list")
+    items = list(value)
+    if len(items) < min_len:
+        fail(path, value, f"must be a list with at least {min_len} item(s)")
+    return items
+
+
+def _per_item(path: str, value: Any, n: int, check, **kw) -> tuple[float, ...]:
+    """A scalar broadcast to ``n`` items, or a list of exactly ``n`` items."""
+    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+        return tuple(check(path, value, **kw) for _ in range(n))
+    items = list(value)
+    if len(items) != n:
+        fail(path, value, f"must be a number or a list of {n} numbers (one per span)")
+    return tuple(check(f"{path}[{i}]", v, **kw) for i, v in enumerate(items))
+
+
+def config_to_dict(obj: Any) -> Any:
+    """A plain (TOML/JSON-friendly) representation of a config object."""
+    if is_dataclass(obj):
+        out = {}
+        for f in fields(obj):
+            key = f.metadata.get("key", f.name)
+            out[key] = config_to_dict(getattr(obj, f.name))
+        return out
+    if isinstance(obj, tuple | list):
+        return [config_to_dict(v) for v in obj]
+    return obj
+
+
+def _known_keys(cls) -> list[str]:
+    return [f.metadata.get("key", f.name) for f in fields(cls)]
+
+
+# --------------------------------------------------------------------------------------------
+# bridge
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DampingConfig:
+    """Rayleigh damping C = mass_coeff*M + stiffness_coeff*K.
+
+    Either ``ratio`` (fraction of critical, in [0, 1)) matched on two ``modes`` (1-based), or
+    ``mass_coeff`` (1/s) and ``stiffness_coeff`` (s) given directly (the paper's literal
+    beta, theta reading), or ``ratio = 0`` for no damping.
+    """
+
+    ratio: float | None = 0.027
+    modes: tuple[int, int] = (1, 2)
+    mass_coeff: float | None = None
+    stiffness_coeff: float | None = None
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "bridge.damping") -> DampingConfig:
+        if isinstance(data, cls):
+            return data
+        if data is None:
+            return cls(ratio=0.0)
+        check_keys(data, ["ratio", "modes", "mass_coeff", "stiffness_coeff"], path)
+        has_ratio = data.get("ratio") is not None
+        has_coeff = data.get("mass_coeff") is not None or data.get("stiffness_coeff") is not None
+        if has_ratio and has_coeff:
+            fail(
+                path, dict(data), "give either 'ratio' (with 'modes') or the coefficients, not both"
+            )
+        if not has_ratio and not has_coeff:
+            fail(path, dict(data), "give 'ratio' (with 'modes'), or 'mass_coeff'/'stiffness_coeff'")
+        if has_coeff:
+            if "modes" in data:
+                fail(f"{path}.modes", data["modes"], "only used together with 'ratio'")
+            a = check_nonnegative(f"{path}.mass_coeff", data.get("mass_coeff", 0.0), "1/s")
+            b = check_nonnegative(f"{path}.stiffness_coeff", data.get("stiffness_coeff", 0.0), "s")
+            return cls(ratio=None, modes=(1, 2), mass_coeff=a, stiffness_coeff=b)
+        ratio = check_real(f"{path}.ratio", data["ratio"], low=0.0, high=1.0, high_open=True)
+        modes = check_sequence(f"{path}.modes", data.get("modes", (1, 2)), min_len=2)
+        if len(modes) != 2:
+            fail(f"{path}.modes", data.get("modes"), "must be a list of two mode numbers")
+        m1 = check_int(f"{path}.modes[0]", modes[0], low=1)
+        m2 = check_int(f"{path}.modes[1]", modes[1], low=1)
+        if m1 == m2:
+            fail(f"{path}.modes", modes, "must name two different modes")
+        return cls(ratio=ratio, modes=(m1, m2))
+
+
+@dataclass(frozen=True)
+class LinkSlabConfig:
+    """A flexible link slab joining consecutive spans (paper Table 2, MODEL.md Sec. 1).
+
+    ``supports``: ``"span-ends"`` pins each span at both of its own ends (the link slab hangs
+    between two support lines); ``"centre"`` puts a single pin under the link-slab centre.
+    ``youngs_modulus``/``density`` default to the spans' values.
+    """
+
+    length: float = 1.4
+    area: float = 0.15
+    second_moment: float = 0.28e-3
+    height: float = 0.15
+    youngs_modulus: float | None = None
+    density: float | None = None
+    supports: str = "span-ends"
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "bridge.link_slab") -> LinkSlabConfig | None:
+        if data is None or isinstance(data, cls):
+            return data
+        check_keys(data, _known_keys(cls), path)
+        d = {**asdict(cls()), **dict(data)}
+        return cls(
+            length=check_positive(f"{path}.length", d["length"], "m"),
+            area=check_positive(f"{path}.area", d["area"], "m^2"),
+            second_moment=check_positive(f"{path}.second_moment", d["second_moment"], "m^4"),
+            height=check_positive(f"{path}.height", d["height"], "m"),
+            youngs_modulus=None
+            if d["youngs_modulus"] is None
+            else check_positive(f"{path}.youngs_modulus", d["youngs_modulus"], "Pa"),
+            density=None
+            if d["density"] is None
+            else check_positive(f"{path}.density", d["density"], "kg/m^3"),
+            supports=check_choice(f"{path}.supports", d["supports"], ("span-ends", "centre")),
+        )
+
+
+@dataclass(frozen=True)
+class SegmentConfig:
+    """A deck segment of uniform section, for general bridges (``bridge.segments``)."""
+
+    length: float
+    youngs_modulus: float
+    density: float
+    area: float
+    second_moment: float
+
+    @classmethod
+    def coerce(cls, data: Any, path: str) -> SegmentConfig:
+        if isinstance(data, cls):
+            return data
+        check_keys(data, _known_keys(cls), path)
+        missing = [k for k in _known_keys(cls) if k not in data]
+        if missing:
+            fail(path, dict(data), f"missing key(s) {', '.join(missing)}")
+        return cls(
+            length=check_positive(f"{path}.length", data["length"], "m"),
+            youngs_modulus=check_positive(f"{path}.youngs_modulus", data["youngs_modulus"], "Pa"),
+            density=check_positive(f"{path}.density", data["density"], "kg/m^3"),
+            area=check_positive(f"{path}.area", data["area"], "m^2"),
+            second_moment=check_positive(f"{path}.second_moment", data["second_moment"], "m^4"),
+        )
+
+
+@dataclass(frozen=True)
+class SupportConfig:
+    """A support line at ``x`` (m from the deck start).
+
+    ``vertical_stiffness`` (N/m): ``inf`` is a rigid pin. ``rotational_stiffness`` (N m/rad):
+    0 is free rotation, ``inf`` a clamp.
+    """
+
+    x: float
+    vertical_stiffness: float = math.inf
+    rotational_stiffness: float = 0.0
+
+    @classmethod
+    def coerce(cls, data: Any, path: str) -> SupportConfig:
+        if isinstance(data, cls):
+            return data
+        if isinstance(data, int | float) and not isinstance(data, bool):
+            return cls(x=check_nonnegative(path, data, "m"))
+        check_keys(data, _known_keys(cls), path)
+        if "x" not in data:
+            fail(path, dict(data), "missing key 'x' (support position, m)")
+        return cls(
+            x=check_nonnegative(f"{path}.x", data["x"], "m"),
+            vertical_stiffness=check_positive(
+                f"{path}.vertical_stiffness",
+                data.get("vertical_stiffness", math.inf),
+                "N/m",
+                allow_inf=True,
+            ),
+            rotational_stiffness=check_nonnegative(
+                f"{path}.rotational_stiffness",
+                data.get("rotational_stiffness", 0.0),
+                "N m/rad",
+                allow_inf=True,
+            ),
+        )
+
+
+_BRIDGE_KEYS = [
+    "name",
+    "spans",
+    "youngs_modulus",
+    "density",
+    "area",
+    "second_moment",
+    "link_slab",
+    "element_length",
+    "damping",
+    "support_vertical_stiffness",
+    "support_rotational_stiffness",
+    "segments",
+    "supports",
+]
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """A bridge deck of Euler-Bernoulli beam segments on supports.
+
+    Shorthand: ``spans`` (m) with section properties (a number, or one per span) and an
+    optional ``link_slab`` between consecutive spans (``None``: a continuous deck). General
+    form: explicit ``segments`` and ``supports``. Units: E in Pa, density kg/m^3, area m^2,
+    second moment m^4, lengths m.
+    """
+
+    name: str = "custom"
+    spans: tuple[float, ...] = ()
+    youngs_modulus: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
+    area: tuple[float, ...] = ()
+    second_moment: tuple[float, ...] = ()
+    link_slab: LinkSlabConfig | None = None
+    element_length: float = 0.5
+    damping: DampingConfig = field(default_factory=DampingConfig)
+    support_vertical_stiffness: float = math.inf
+    support_rotational_stiffness: float = 0.0
+    segments: tuple[SegmentConfig, ...] = ()
+    supports: tuple[SupportConfig, ...] = ()
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "bridge") -> BridgeConfig:
+        """Build from a preset name, a dict (merged over a preset if it has ``preset``) or self."""
+        from vbi_env import presets
+
+        if isinstance(data, cls):
+            return data
+        if data is None:
+            data = presets.DEFAULT_BRIDGE
+        if isinstance(data, str):
+            data = presets.bridge_preset(data, path)
+        check_keys(data, [*_BRIDGE_KEYS, "preset"], path)
+        if "preset" in data:
+            base = presets.bridge_preset(data["preset"], f"{path}.preset")
+            data = {**base, **{k: v for k, v in data.items() if k != "preset"}}
+        general = bool(data.get("segments"))
+        element_length = check_positive(
+            f"{path}.element_length", data.get("element_length", 0.5), "m"
+        )
+        damping = DampingConfig.coerce(data.get("damping", {"ratio": 0.027}), f"{path}.damping")
+        kv = check_positive(
+            f"{path}.support_vertical_stiffness",
+            data.get("support_vertical_stiffness", math.inf),
+            "N/m",
+            allow_inf=True,
+        )
+        kr = check_nonnegative(
+            f"{path}.support_rotational_stiffness",
+            data.get("support_rotational_stiffness", 0.0),
+            "N m/rad",
+            allow_inf=True,
+        )
+        name = data.get("name", "custom")
+        if not isinstance(name, str):
+            fail(f"{path}.name", name, "must be a string")
+        if general:
+            for key in ("spans", "link_slab", "youngs_modulus", "density", "area", "second_moment"):
+                if data.get(key) not in (None, (), []):
+                    fail(f"{path}.{key}", data[key], "not used with 'segments'; give one or other")
+            segs = tuple(
+                SegmentConfig.coerce(s, f"{path}.segments[{i}]")
+                for i, s in enumerate(
+                    check_sequence(f"{path}.segments", data["segments"], min_len=1)
+                )
+            )
+            sups = tuple(
+                SupportConfig.coerce(s, f"{path}.supports[{i}]")
+                for i, s in enumerate(check_sequence(f"{path}.supports", data.get("supports", ())))
+            )
+            total = sum(s.length for s in segs)
+            for i, s in enumerate(sups):
+                if s.x > total + 1e-9:
+                    fail(
+                        f"{path}.supports[{i}].x", s.x, f"must lie on the deck, in [0, {total:g}] m"
+                    )
+            xs = sorted(s.x for s in sups)
+            if any(abs(a - b) < 1e-9 for a, b in itertools.pairwise(xs)):
+                fail(f"{path}.supports", [s.x for s in sups], "support positions must be distinct")
+            bays = [b - a for a, b in itertools.pairwise(xs)] or [total]
+            if element_length > min(bays):
+                fail(
+                    f"{path}.element_length",
+                    element_length,
+                    f"must not be longer than the shortest span between supports ({min(bays):g} m)",
+                )
+            cfg = cls(
+                name=name,
+                element_length=element_length,
+                damping=damping,
+                support_vertical_stiffness=kv,
+                support_rotational_stiffness=kr,
+                segments=segs,
+                supports=sups,
+            )
+            cfg._check_support_count(path)
+            return cfg
+        if "spans" not in data:
+            fail(path, dict(data), "give 'spans' (list of span lengths, m) or 'segments'")
+        spans = tuple(
+            check_positive(f"{path}.spans[{i}]", v, "m")
+            for i, v in enumerate(check_sequence(f"{path}.spans", data["spans"], min_len=1))
+        )
+        n = len(spans)
+        props = {}
+        for key, unit in (
+            ("youngs_modulus", "Pa"),
+            ("density", "kg/m^3"),
+            ("area", "m^2"),
+            ("second_moment", "m^4"),
+        ):
+            if key not in data:
+                fail(path, "(missing)", f"key {key!r} ({unit}) is required with 'spans'")
+            props[key] = _per_item(f"{path}.{key}", data[key], n, check_positive, unit=unit)
+        for i, span in enumerate(spans):
+            if element_length > span:
+                fail(
+                    f"{path}.element_length",
+                    element_length,
+                    f"must not be longer than the shortest span ({span:g} m, span {i + 1})",
+                )
+        link = LinkSlabConfig.coerce(data.get("link_slab"), f"{path}.link_slab")
+        if link is not None and n < 2:
+            fail(f"{path}.link_slab", data.get("link_slab"), "needs at least two spans (or None)")
+        return cls(
+            name=name,
+            spans=spans,
+            link_slab=link,
+            element_length=element_length,
+            damping=damping,
+            support_vertical_stiffness=kv,
+            support_rotational_stiffness=kr,
+            **props,
+        )
+
+    def _check_support_count(self, path: str) -> None:
+        if not self.supports:
+            fail(f"{path}.supports", [], "a bridge needs supports (at least two pins)")
+
+
+# --------------------------------------------------------------------------------------------
+# vehicle
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AxleConfig:
+    """One axle: a body (sprung) mass on a suspension over an axle (unsprung) mass on a tyre.
+
+    Masses kg, stiffnesses N/m, damping N s/m. An axle with ``axle_mass = 0`` and
+    ``tyre_stiffness = None`` is a sprung mass whose suspension bears directly on the deck.
+    """
+
+    body_mass: float
+    axle_mass: float
+    suspension_stiffness: float
+    suspension_damping: float
+    tyre_stiffness: float | None
+    tyre_damping: float | None
+
+    @property
+    def degenerate(self) -> bool:
+        """True for a sprung mass bearing directly on the deck (no axle mass, no tyre)."""
+        return self.tyre_stiffness is None
+
+    @classmethod
+    def coerce(cls, data: Any, path: str) -> AxleConfig:
+        if isinstance(data, cls):
+            return data
+        check_keys(data, _known_keys(cls), path)
+        for key in ("body_mass", "suspension_stiffness"):
+            if key not in data:
+                fail(path, dict(data), f"missing key {key!r}")
+        body = check_positive(f"{path}.body_mass", data["body_mass"], "kg")
+        axle = check_nonnegative(f"{path}.axle_mass", data.get("axle_mass", 0.0), "kg")
+        ks = check_positive(f"{path}.suspension_stiffness", data["suspension_stiffness"], "N/m")
+        cs = check_nonnegative(
+            f"{path}.suspension_damping", data.get("suspension_damping", 0.0), "N s/m"
+        )
+        kt = data.get("tyre_stiffness")
+        ct = data.get("tyre_damping")
+        if kt is None:
+            if axle != 0.0:
+                fail(
+                    f"{path}.tyre_stiffness",
+                    kt,
+                    "a tyre stiffness (N/m) is required when axle_mass > 0; "
+                    "use axle_mass 0 with tyre_stiffness null for a sprung mass",
+                )
+            if ct not in (None, 0, 0.0):
+                fail(f"{path}.tyre_damping", ct, "must be null when tyre_stiffness is null")
+            return cls(body, 0.0, ks, cs, None, None)
+        kt = check_positive(f"{path}.tyre_stiffness", kt, "N/m")
+        if axle == 0.0:
+            fail(
+                f"{path}.axle_mass",
+                axle,
+                "must be > 0 when a tyre is given (or set tyre_stiffness null for a sprung mass)",
+            )
+        ct = check_nonnegative(f"{path}.tyre_damping", 0.0 if ct is None else ct, "N s/m")
+        return cls(body, axle, ks, cs, kt, ct)
+
+
+@dataclass(frozen=True)
+class EngineConfig:
+    """Engine excitation G_i sin(2 pi f t + phase_i) on each body mass (paper Eq. 1)."""
+
+    amplitude: tuple[float, ...] = ()
+    frequency: float = 0.0
+    phase: tuple[float, ...] = ()
+
+    @classmethod
+    def coerce(cls, data: Any, n_axles: int, path: str = "vehicle.engine") -> EngineConfig:
+        if isinstance(data, cls):
+            return data
+        if data is None:
+            return cls(amplitude=(0.0,) * n_axles, frequency=0.0, phase=(0.0,) * n_axles)
+        check_keys(data, ["amplitude", "frequency", "phase"], path)
+        amp = _per_item(f"{path}.amplitude", data.get("amplitude", 0.0), n_axles, check_nonnegative)
+        freq = check_nonnegative(f"{path}.frequency", data.get("frequency", 0.0), "Hz")
+        phase = _per_item(f"{path}.phase", data.get("phase", 0.0), n_axles, check_real)
+        if any(a > 0 for a in amp) and freq == 0.0:
+            fail(f"{path}.frequency", freq, "must be > 0 Hz when an amplitude is non-zero")
+        return cls(amplitude=amp, frequency=freq, phase=phase)
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """An n-axle vehicle of independent two-mass axles (paper Fig. 2, Eqs. 1-2).
+
+    ``axle_spacing`` (m): n-1 distances between consecutive axles, front to rear.
+    ``cg_height`` (m): centre-of-gravity height used for braking load transfer (MODEL.md Sec. 2).
+    """
+
+    name: str = "custom"
+    axles: tuple[AxleConfig, ...] = ()
+    axle_spacing: tuple[float, ...] = ()
+    engine: EngineConfig = field(default_factory=EngineConfig)
+    cg_height: float = 1.5
+
+    @property
+    def n_axles(self) -> int:
+        return len(self.axles)
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "vehicle") -> VehicleConfig:
+        from vbi_env import presets
+
+        if isinstance(data, cls):
+            return data
+        if data is None:
+            data = presets.DEFAULT_VEHICLE
+        if isinstance(data, str):
+            data = presets.vehicle_preset(data, path)
+        check_keys(data, ["name", "axles", "axle_spacing", "engine", "cg_height", "preset"], path)
+        if "preset" in data:
+            base = presets.vehicle_preset(data["preset"], f"{path}.preset")
+            data = {**base, **{k: v for k, v in data.items() if k != "preset"}}
+        if "axles" not in data:
+            fail(path, dict(data), "missing key 'axles' (list of axle dicts)")
+        axles = tuple(
+            AxleConfig.coerce(a, f"{path}.axles[{i}]")
+            for i, a in enumerate(check_sequence(f"{path}.axles", data["axles"], min_len=1))
+        )
+        n = len(axles)
+        spacing_raw = data.get("axle_spacing", ())
+        spacing_list = check_sequence(f"{path}.axle_spacing", spacing_raw)
+        if len(spacing_list) != n - 1:
+            fail(
+                f"{path}.axle_spacing",
+                spacing_raw,
+                f"must be a list of {n - 1} distance(s) (m) for {n} axle(s)",
+            )
+        spacing = tuple(
+            check_positive(f"{path}.axle_spacing[{i}]", v, "m") for i, v in enumerate(spacing_list)
+        )
+        name = data.get("name", "custom")
+        if not isinstance(name, str):
+            fail(f"{path}.name", name, "must be a string")
+        return cls(
+            name=name,
+            axles=axles,
+            axle_spacing=spacing,
+            engine=EngineConfig.coerce(data.get("engine"), n, f"{path}.engine"),
+            cg_height=check_nonnegative(f"{path}.cg_height", data.get("cg_height", 1.5), "m"),
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# road
+# --------------------------------------------------------------------------------------------
+
+ROAD_CONVENTIONS = ("iso", "paper-literal", "paper-angular")
+
+
+@dataclass(frozen=True)
+class RoadConfig:
+    """A stochastic road profile after ISO 8608 (paper Sec. III, MODEL.md Sec. 3).
+
+    ``gd``: G_d(n0) in m^3 (0 = smooth), or ``road_class`` (key ``class``) ``"A"``..``"H"``
+    with ``class_value`` ``"mean"`` (geometric mean, default), ``"lower"`` or ``"upper"``.
+    ``band`` in cycles/m (``"paper-angular"``: rad/m), ``harmonics`` M, ``waviness`` w.
+    ``patch_length`` (m): optional tyre-patch moving-average filter (0 = point contact).
+    """
+
+    gd: float = 0.0
+    road_class: str | None = field(default=None, metadata={"key": "class"})
+    class_value: str = "mean"
+    waviness: float = 2.0
+    band: tuple[float, float] = (0.011, 2.83)
+    harmonics: int = 1000
+    convention: str = "iso"
+    patch_length: float = 0.0
+
+    @property
+    def smooth(self) -> bool:
+        return self.gd == 0.0
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "road") -> RoadConfig:
+        if isinstance(data, cls):
+            return data
+        if data is None or (isinstance(data, str) and data.lower() == "smooth"):
+            return cls()
+        if isinstance(data, str):
+            data = {"class": data}
+        keys = [*_known_keys(cls)]
+        check_keys(data, keys, path)
+        if "gd" in data and data.get("class") is not None:
+            fail(path, dict(data), "give either 'class' or 'gd', not both")
+        letter = data.get("class")
+        class_value = check_choice(
+            f"{path}.class_value", data.get("class_value", "mean"), ("mean", "lower", "upper")
+        )
+        if letter is not None:
+            if not isinstance(letter, str) or letter.upper() not in ROAD_CLASSES:
+                fail(f"{path}.class", letter, f"must be one of {', '.join(ROAD_CLASSES)}")
+            letter = letter.upper()
+            gd = ROAD_CLASSES[letter] * {"mean": 1.0, "lower": 0.5, "upper": 2.0}[class_value]
+        else:
+            gd = check_nonnegative(f"{path}.gd", data.get("gd", 0.0), "m^3")
+        band = check_sequence(f"{path}.band", data.get("band", (0.011, 2.83)), min_len=2)
+        if len(band) != 2:
+            fail(f"{path}.band", data.get("band"), "must be [low, high]")
+        lo = check_positive(f"{path}.band[0]", band[0])
+        hi = check_positive(f"{path}.band[1]", band[1])
+        if hi <= lo:
+            fail(f"{path}.band", [lo, hi], "must be increasing: [low, high] with low < high")
+        return cls(
+            gd=gd,
+            road_class=letter,
+            class_value=class_value,
+            waviness=check_real(f"{path}.waviness", data.get("waviness", 2.0), low=0.0, high=5.0),
+            band=(lo, hi),
+            harmonics=check_int(
+                f"{path}.harmonics", data.get("harmonics", 1000), low=1, high=200_000
+            ),
+            convention=check_choice(
+                f"{path}.convention", data.get("convention", "iso"), ROAD_CONVENTIONS
+            ),
+            patch_length=check_nonnegative(
+                f"{path}.patch_length", data.get("patch_length", 0.0), "m"
+            ),
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# solver and scenario
+# --------------------------------------------------------------------------------------------
+
+INTEGRATORS = ("newmark", "rk-merson")
+INITIAL_STATES = ("equilibrium", "logic-control")
+CONTACTS = ("linear", "unilateral")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Numerical options of the coupled solver.
+
+    ``dt`` (s): integrator step (Newmark) or output step (RK-Merson).
+    ``modes``: ``"auto"`` (modes up to ``modal_cutoff`` Hz), an int K, or ``None`` (full FE).
+    ``interaction``: False replaces the vehicle by moving constant axle forces.
+    ``initial_state``: ``"equilibrium"`` or the paper's ``"logic-control"`` (Eqs. 3-5).
+    ``contact``: ``"linear"`` (lift-off detected) or ``"unilateral"`` (wheels may leave the road).
+    ``static_correction``: with modal reduction, add the quasi-static response of the dropped
+    modes to the monitored deflections and moments (mode-acceleration method).
+    ``rk_rtol``/``rk_atol``: RK-Merson error tolerances.
+    """
+
+    dt: float = 1e-3
+    integrator: str = "newmark"
+    modes: int | str | None = "auto"
+    modal_cutoff: float = 250.0
+    static_correction: bool = True
+    interaction: bool = True
+    initial_state: str = "equilibrium"
+    contact: str = "linear"
+    rk_rtol: float = 1e-7
+    rk_atol: float = 1e-10
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "solver") -> SolverConfig:
+        if isinstance(data, cls):
+            return data
+        data = {} if data is None else data
+        check_keys(data, _known_keys(cls), path)
+        d = {**asdict(cls()), **dict(data)}
+        modes = d["modes"]
+        if modes is not None and modes != "auto":
+            if isinstance(modes, str):
+                fail(f"{path}.modes", modes, "must be 'auto', a positive integer or None (full FE)")
+            modes = check_int(f"{path}.modes", modes, low=1)
+        for flag in ("interaction", "static_correction"):
+            if not isinstance(d[flag], bool):
+                fail(f"{path}.{flag}", d[flag], "must be true or false")
+        return cls(
+            dt=check_positive(f"{path}.dt", d["dt"], "s"),
+            integrator=check_choice(f"{path}.integrator", d["integrator"], INTEGRATORS),
+            modes=modes,
+            modal_cutoff=check_positive(f"{path}.modal_cutoff", d["modal_cutoff"], "Hz"),
+            static_correction=d["static_correction"],
+            interaction=d["interaction"],
+            initial_state=check_choice(f"{path}.initial_state", d["initial_state"], INITIAL_STATES),
+            contact=check_choice(f"{path}.contact", d["contact"], CONTACTS),
+            rk_rtol=check_real(f"{path}.rk_rtol", d["rk_rtol"], low=1e-14, high=1e-2),
+            rk_atol=check_real(f"{path}.rk_atol", d["rk_atol"], low=1e-16, high=1.0),
+        )
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """One crossing: ``speed`` (m/s), ``approach_length`` (m of road before the bridge for the
+    front axle), ``tail_time`` (s of free vibration after the last axle leaves), ``monitor``
+    (x positions on the deck, m; ``None`` = default points; the first is the primary point).
+    """
+
+    speed: float = 10.0
+    approach_length: float = 0.0
+    tail_time: float = 0.0
+    monitor: tuple[float, ...] | None = None
+
+    @classmethod
+    def coerce(cls, data: Any, path: str = "scenario") -> ScenarioConfig:
+        if isinstance(data, cls):
+            return data
+        data = {} if data is None else data
+        check_keys(data, _known_keys(cls), path)
+        d = {**asdict(cls()), **dict(data)}
+        mon = d["monitor"]
+        if mon is not None:
+            if isinstance(mon, int | float) and not isinstance(mon, bool):
+                mon = [mon]
+            mon = tuple(
+                check_nonnegative(f"{path}.monitor[{i}]", v, "m")
+                for i, v in enumerate(check_sequence(f"{path}.monitor", mon, min_len=1))
+            )
+        return cls(
+            speed=check_positive(f"{path}.speed", d["speed"], "m/s"),
+            approach_length=check_nonnegative(f"{path}.approach_length", d["approach_length"], "m"),
+            tail_time=check_nonnegative(f"{path}.tail_time", d["tail_time"], "s"),
+            monitor=mon,
+        )

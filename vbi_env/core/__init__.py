@@ -1,0 +1,28 @@
+"""The physics core: numpy/scipy only (never imports gymnasium, torch or the study code)."""
+
+from vbi_env.core.bridge import Bridge, build_bridge
+from vbi_env.core.integrators import NonFiniteStateError
+from vbi_env.core.model import CoupledModel, DtWarning
+from vbi_env.core.road import RoadModel, RoadProfile, RoadTable, build_road
+from vbi_env.core.simulate import CrossingResult, build_model, simulate
+from vbi_env.core.simulator import Simulator
+from vbi_env.core.vehicle import GRAVITY, Vehicle, build_vehicle
+
+__all__ = [
+    "GRAVITY",
+    "Bridge",
+    "CoupledModel",
+    "CrossingResult",
+    "DtWarning",
+    "NonFiniteStateError",
+    "RoadModel",
+    "RoadProfile",
+    "RoadTable",
+    "Simulator",
+    "Vehicle",
+    "build_bridge",
+    "build_model",
+    "build_road",
+    "build_vehicle",
+    "simulate",
+]

@@ -1,0 +1,412 @@
+"""Finite-element bridge deck: 2-node Hermite Euler-Bernoulli elements (paper Eqs. 10-12).
+
+Nodal unknowns are the vertical displacement w (m, positive upward, the paper's sign) and the
+rotation theta = dw/dx (rad). Matrices are the consistent mass and the exact beam stiffness
+(Zienkiewicz; paper ref. [14]). Supports are rigid pins (eliminated), clamps, or springs.
+Damping is Rayleigh, C = a M + b K, which is classical, so the modal transformation of the
+full model is exact.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.linalg
+
+from vbi_env.config import BridgeConfig, ConfigError, SegmentConfig, SupportConfig
+
+__all__ = ["Bridge", "build_bridge", "hermite_shape"]
+
+_NODE_TOL = 1e-9
+
+
+def hermite_shape(xi: np.ndarray, length: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """Hermite cubic shape functions N1..N4 (w1, theta1, w2, theta2) at local xi in [0, 1].
+
+    ``derivative`` 0, 1 or 2 gives d^k N / dx^k (x in m). Shape (..., 4). Paper Eq. 23.
+    """
+    xi = np.asarray(xi, dtype=float)
+    L = np.asarray(length, dtype=float)
+    if derivative == 0:
+        xi2 = xi * xi
+        xi3 = xi2 * xi
+        return np.stack(
+            [1 - 3 * xi2 + 2 * xi3, L * (xi - 2 * xi2 + xi3), 3 * xi2 - 2 * xi3, L * (xi3 - xi2)],
+            axis=-1,
+        )
+    if derivative == 1:
+        xi2 = xi * xi
+        return np.stack(
+            [
+                (6 * xi2 - 6 * xi) / L,
+                1 - 4 * xi + 3 * xi2,
+                (6 * xi - 6 * xi2) / L,
+                3 * xi2 - 2 * xi,
+            ],
+            axis=-1,
+        )
+    if derivative == 2:
+        return np.stack(
+            [(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L],
+            axis=-1,
+        )
+    raise ValueError(f"derivative = {derivative!r} is not allowed: must be 0, 1 or 2")
+
+
+def _element_matrices(length: float, ei: float, rho_a: float) -> tuple[np.ndarray, np.ndarray]:
+    """Consistent mass and stiffness of one Hermite beam element (kg, N/m units)."""
+    L = length
+    m = (
+        rho_a
+        * L
+        / 420.0
+        * np.array(
+            [
+                [156, 22 * L, 54, -13 * L],
+                [22 * L, 4 * L * L, 13 * L, -3 * L * L],
+                [54, 13 * L, 156, -22 * L],
+                [-13 * L, -3 * L * L, -22 * L, 4 * L * L],
+            ]
+        )
+    )
+    k = (
+        ei
+        / L**3
+        * np.array(
+            [
+                [12, 6 * L, -12, 6 * L],
+                [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                [-12, -6 * L, 12, -6 * L],
+                [6 * L, 2 * L * L, -6 * L, 4 * L * L],
+            ]
+        )
+    )
+    return m, k
+
+
+@dataclass(frozen=True)
+class _Layout:
+    segments: tuple[SegmentConfig, ...]
+    supports: tuple[SupportConfig, ...]
+    spans: tuple[tuple[float, float], ...]
+
+
+def _layout(cfg: BridgeConfig) -> _Layout:
+    """Segments, supports and main-span ranges from the shorthand or the general form."""
+    if cfg.segments:
+        xs = sorted(s.x for s in cfg.supports)
+        spans = tuple(itertools.pairwise(xs))
+        return _Layout(cfg.segments, tuple(sorted(cfg.supports, key=lambda s: s.x)), spans)
+    kv, kr = cfg.support_vertical_stiffness, cfg.support_rotational_stiffness
+    segs: list[SegmentConfig] = []
+    sups: list[float] = []
+    spans: list[tuple[float, float]] = []
+    x = 0.0
+    link = cfg.link_slab
+    for i, span in enumerate(cfg.spans):
+        segs.append(
+            SegmentConfig(
+                span, cfg.youngs_modulus[i], cfg.density[i], cfg.area[i], cfg.second_moment[i]
+            )
+        )
+        spans.append((x, x + span))
+        if link is None or link.supports == "span-ends" or i == 0:
+            sups.append(x)
+        x += span
+        if link is None or link.supports == "span-ends" or i == len(cfg.spans) - 1:
+            sups.append(x)
+        if link is not None and i < len(cfg.spans) - 1:
+            e = link.youngs_modulus if link.youngs_modulus is not None else cfg.youngs_modulus[i]
+            rho = link.density if link.density is not None else cfg.density[i]
+            segs.append(SegmentConfig(link.length, e, rho, link.area, link.second_moment))
+            if link.supports == "centre":
+                sups.append(x + 0.5 * link.length)
+            x += link.length
+    unique = sorted(set(round(s, 12) for s in sups))
+    supports = tuple(SupportConfig(s, kv, kr) for s in unique)
+    return _Layout(tuple(segs), supports, tuple(spans))
+
+
+class Bridge:
+    """A meshed bridge deck with its constant mass, stiffness and damping matrices.
+
+    Built with :func:`build_bridge`. Positions ``x`` are in m from the deck start; loads in N
+    (positive downward); returned deflections in m positive downward, rotations in rad,
+    bending moments in N m (sagging positive), frequencies in Hz.
+    """
+
+    def __init__(self, config: BridgeConfig):
+        self.config = config
+        layout = _layout(config)
+        self.segments = layout.segments
+        self.supports = layout.supports
+        self.span_ranges = layout.spans
+        self.length = float(sum(s.length for s in self.segments))
+        self._mesh()
+        self._assemble()
+
+    # ---------------------------------------------------------------- mesh and assembly
+    def _mesh(self) -> None:
+        h = self.config.element_length
+        bounds = np.concatenate([[0.0], np.cumsum([s.length for s in self.segments])])
+        breaks = set(np.round(bounds, 12))
+        breaks.update(round(s.x, 12) for s in self.supports)
+        for a, b in self.span_ranges:
+            breaks.update(round(a + f * (b - a), 12) for f in (0.25, 0.5, 0.75))
+        breaks = np.array(sorted(breaks))
+        nodes = [breaks[0]]
+        for a, b in itertools.pairwise(breaks):
+            n = max(1, int(np.ceil((b - a) / h - 1e-9)))
+            nodes.extend(a + (b - a) * np.arange(1, n + 1) / n)
+        self.nodes = np.array(nodes)
+        self.nodes[-1] = self.length
+        n_el = len(self.nodes) - 1
+        self.element_length = np.diff(self.nodes)
+        mid = 0.5 * (self.nodes[:-1] + self.nodes[1:])
+        seg_idx = np.clip(np.searchsorted(bounds, mid, side="right") - 1, 0, len(self.segments) - 1)
+        self.element_segment = seg_idx
+        self.element_ei = np.array(
+            [self.segments[i].youngs_modulus * self.segments[i].second_moment for i in seg_idx]
+        )
+        self.element_mass = np.array(
+            [self.segments[i].density * self.segments[i].area for i in seg_idx]
+        )
+        self.element_dofs = np.stack(
+            [
+                2 * np.arange(n_el),
+                2 * np.arange(n_el) + 1,
+                2 * np.arange(n_el) + 2,
+                2 * np.arange(n_el) + 3,
+            ],
+            axis=1,
+        )
+        self.n_dofs = 2 * len(self.nodes)
+
+    def _assemble(self) -> None:
+        n = self.n_dofs
+        M = np.zeros((n, n))
+        K = np.zeros((n, n))
+        for e in range(len(self.element_length)):
+            me, ke = _element_matrices(
+                self.element_length[e], self.element_ei[e], self.element_mass[e]
+            )
+            d = self.element_dofs[e]
+            M[np.ix_(d, d)] += me
+            K[np.ix_(d, d)] += ke
+        fixed = []
+        for s in self.supports:
+            j = int(np.argmin(np.abs(self.nodes - s.x)))
+            if np.isinf(s.vertical_stiffness):
+                fixed.append(2 * j)
+            else:
+                K[2 * j, 2 * j] += s.vertical_stiffness
+            if np.isinf(s.rotational_stiffness):
+                fixed.append(2 * j + 1)
+            else:
+                K[2 * j + 1, 2 * j + 1] += s.rotational_stiffness
+        self.fixed_dofs = np.array(sorted(set(fixed)), dtype=int)
+        self.free_dofs = np.setdiff1d(np.arange(n), self.fixed_dofs)
+        free = self.free_dofs
+        #: Mass and stiffness on the free DOFs (kg, N/m, N, N m).
+        self.mass_matrix = M[np.ix_(free, free)]
+        self.stiffness_matrix = K[np.ix_(free, free)]
+        try:
+            self._chol = scipy.linalg.cho_factor(self.stiffness_matrix)
+        except np.linalg.LinAlgError:
+            raise ConfigError(
+                f"bridge.supports = {[s.x for s in self.supports]!r} is not allowed: the deck is "
+                "a mechanism (singular stiffness); it needs at least two vertical supports or a "
+                "clamp"
+            ) from None
+
+    # ---------------------------------------------------------------- modes and damping
+    @cached_property
+    def _eig(self) -> tuple[np.ndarray, np.ndarray]:
+        w2, vec = scipy.linalg.eigh(self.stiffness_matrix, self.mass_matrix)
+        w2 = np.clip(w2, 0.0, None)
+        # fix the sign of each mode so that its largest nodal displacement is positive
+        full = np.zeros((self.n_dofs, vec.shape[1]))
+        full[self.free_dofs] = vec
+        wdofs = full[0::2]
+        idx = np.argmax(np.abs(wdofs), axis=0)
+        sign = np.sign(wdofs[idx, np.arange(vec.shape[1])])
+        sign[sign == 0] = 1.0
+        return np.sqrt(w2), full * sign
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes of the full FE model (= free DOFs)."""
+        return len(self.free_dofs)
+
+    def natural_frequencies(self, n: int | None = None) -> np.ndarray:
+        """The first ``n`` natural frequencies (Hz) of the undamped deck (all if None)."""
+        omega = self._eig[0]
+        if n is None:
+            n = len(omega)
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= len(omega):
+            raise ValueError(f"n = {n!r} is not allowed: must be an integer in [1, {len(omega)}]")
+        return omega[:n] / (2 * np.pi)
+
+    def modes(self, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Circular frequencies (rad/s) and mass-normalised shapes (all DOFs x n)."""
+        omega, shapes = self._eig
+        n = len(omega) if n is None else n
+        return omega[:n].copy(), shapes[:, :n].copy()
+
+    @cached_property
+    def rayleigh_coefficients(self) -> tuple[float, float]:
+        """(a, b) of C = a M + b K: a in 1/s, b in s."""
+        d = self.config.damping
+        if d.ratio is None:
+            return float(d.mass_coeff or 0.0), float(d.stiffness_coeff or 0.0)
+        if d.ratio == 0.0:
+            return 0.0, 0.0
+        omega = self._eig[0]
+        i, j = d.modes
+        if max(i, j) > len(omega):
+            raise ConfigError(
+                f"bridge.damping.modes = {list(d.modes)!r} is not allowed: the model has "
+                f"{len(omega)} modes"
+            )
+        wi, wj = omega[i - 1], omega[j - 1]
+        a = 2 * d.ratio * wi * wj / (wi + wj)
+        b = 2 * d.ratio / (wi + wj)
+        return float(a), float(b)
+
+    def damping_ratios(self, n: int | None = None) -> np.ndarray:
+        """Modal damping ratios of the Rayleigh damping for the first n modes."""
+        omega = self._eig[0] if n is None else self._eig[0][:n]
+        a, b = self.rayleigh_coefficients
+        with np.errstate(divide="ignore"):
+            return np.where(omega > 0, a / (2 * omega) + 0.5 * b * omega, 0.0)
+
+    @property
+    def damping_matrix(self) -> np.ndarray:
+        """C = a M + b K on the free DOFs (N s/m)."""
+        a, b = self.rayleigh_coefficients
+        return a * self.mass_matrix + b * self.stiffness_matrix
+
+    # ---------------------------------------------------------------- interpolation
+    def locate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element index and local coordinate xi in [0, 1] of deck positions x (m)."""
+        x = np.asarray(x, dtype=float)
+        e = np.clip(
+            np.searchsorted(self.nodes, x, side="right") - 1, 0, len(self.element_length) - 1
+        )
+        xi = (x - self.nodes[e]) / self.element_length[e]
+        return e, xi
+
+    def field_rows(self, x: np.ndarray, quantity: str = "deflection") -> np.ndarray:
+        """Rows R (len(x), n_dofs) with quantity(x) = R @ u for a full-DOF vector u.
+
+        ``quantity``: ``"displacement"`` (upward w), ``"deflection"`` (downward, = -w),
+        ``"slope"`` (dw/dx), or ``"bending_moment"`` (EI w'', sagging positive; averaged over
+        the two elements at a node).
+        """
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        rows = np.zeros((len(x), self.n_dofs))
+        if quantity in ("displacement", "deflection", "slope"):
+            e, xi = self.locate(x)
+            der = 1 if quantity == "slope" else 0
+            N = hermite_shape(xi, self.element_length[e], der)
+            for j in range(4):
+                np.add.at(rows, (np.arange(len(x)), self.element_dofs[e, j]), N[:, j])
+            return -rows if quantity == "deflection" else rows
+        if quantity == "bending_moment":
+            for p, xp in enumerate(x):
+                k = np.searchsorted(self.nodes, xp)
+                at_node = k < len(self.nodes) and abs(self.nodes[k] - xp) < _NODE_TOL
+                if at_node:
+                    elems = [el for el in (k - 1, k) if 0 <= el < len(self.element_length)]
+                    xis = [1.0 if el == k - 1 else 0.0 for el in elems]
+                else:
+                    el = int(self.locate(xp)[0])
+                    elems, xis = [el], [float(self.locate(xp)[1])]
+                for el, xi in zip(elems, xis, strict=True):
+                    N2 = hermite_shape(xi, self.element_length[el], 2)
+                    rows[p, self.element_dofs[el]] += self.element_ei[el] * N2 / len(elems)
+            return rows
+        raise ValueError(
+            f"quantity = {quantity!r} is not allowed: must be 'displacement', 'deflection', "
+            "'slope' or 'bending_moment'"
+        )
+
+    def element_table(self, vectors: np.ndarray) -> np.ndarray:
+        """Per-element nodal values (n_elements, 4, c) of full-DOF column vectors (n_dofs, c)."""
+        return np.asarray(vectors)[self.element_dofs]
+
+    def on_deck(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x)
+        return (x >= 0.0) & (x <= self.length)
+
+    def _check_positions(self, name: str, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if not np.all(np.isfinite(x)) or np.any(x < -1e-12) or np.any(x > self.length + 1e-12):
+            raise ValueError(
+                f"{name} = {x.tolist()!r} is not allowed: positions must be finite and on the "
+                f"deck, in [0, {self.length:g}] m"
+            )
+        return x
+
+    # ---------------------------------------------------------------- statics
+    def solve_static(self, load_positions, loads) -> np.ndarray:
+        """Full-DOF static displacement (upward) under point loads (N, downward positive)."""
+        xs = self._check_positions("load_positions", load_positions)
+        p = np.atleast_1d(np.asarray(loads, dtype=float))
+        if p.shape != xs.shape or not np.all(np.isfinite(p)):
+            raise ValueError(
+                f"loads = {np.asarray(loads).tolist()!r} is not allowed: need one finite load "
+                f"(N) per position ({len(xs)})"
+            )
+        f = -(p[:, None] * self.field_rows(xs, "displacement")).sum(axis=0)
+        u = np.zeros(self.n_dofs)
+        u[self.free_dofs] = scipy.linalg.cho_solve(self._chol, f[self.free_dofs])
+        return u
+
+    def static_deflection(self, load_positions, loads, x) -> float | np.ndarray:
+        """Static deflection (m, positive downward) at x under point loads (N, downward)."""
+        u = self.solve_static(load_positions, loads)
+        xs = self._check_positions("x", x)
+        out = self.field_rows(xs, "deflection") @ u
+        return float(out[0]) if np.ndim(x) == 0 else out
+
+    def static_bending_moment(self, load_positions, loads, x) -> float | np.ndarray:
+        """Static bending moment (N m, sagging positive) at x under point loads (N, downward)."""
+        u = self.solve_static(load_positions, loads)
+        xs = self._check_positions("x", x)
+        out = self.field_rows(xs, "bending_moment") @ u
+        return float(out[0]) if np.ndim(x) == 0 else out
+
+    def influence_vectors(self, x, quantity: str = "deflection") -> np.ndarray:
+        """Full-DOF vectors V (n_dofs, len(x)): quantity at x[j] under a unit downward load at
+        position p is ``field_rows(p, 'displacement') @ V[:, j]`` (Maxwell-Betti reciprocity)."""
+        xs = self._check_positions("x", x)
+        rows = self.field_rows(xs, quantity)  # quantity = rows @ u
+        # quantity under unit downward load at p: rows @ K^-1 (-N(p)) = N(p) . K^-1 (-rows^T)
+        v = np.zeros((self.n_dofs, len(xs)))
+        v[self.free_dofs] = scipy.linalg.cho_solve(self._chol, -rows[:, self.free_dofs].T)
+        return v
+
+    def influence_line(self, x, positions, quantity: str = "deflection") -> np.ndarray:
+        """Static influence line: quantity at x (m) for a unit downward load (1 N) at each of
+        ``positions`` (m on the deck). Deflection m/N (downward), bending moment N m/N."""
+        v = self.influence_vectors([x] if np.ndim(x) == 0 else x, quantity)
+        pos = self._check_positions("positions", positions)
+        out = self.field_rows(pos, "displacement") @ v
+        return out[:, 0] if np.ndim(x) == 0 else out
+
+    def __repr__(self) -> str:
+        return (
+            f"Bridge({self.config.name!r}, length={self.length:g} m, "
+            f"{len(self.element_length)} elements, {len(self.supports)} supports)"
+        )
+
+
+def build_bridge(config=None) -> Bridge:
+    """Build a :class:`Bridge` from a preset name, a config dict or a :class:`BridgeConfig`."""
+    if isinstance(config, Bridge):
+        return config
+    return Bridge(BridgeConfig.coerce(config))

@@ -1,0 +1,438 @@
+"""The coupled vehicle-bridge model in first-order form, discretised once per time step.
+
+Unknowns (paper Eq. 11, in modal form): bridge modal coordinates q (K) and velocities, vehicle
+DOFs z (upward, from static equilibrium) and velocities; state s = [q, q', z, z'] (size S).
+The bridge's Rayleigh damping is classical, so K = all modes is the full FE model exactly and
+fewer modes is a modal reduction (MODEL.md Sec. 4).
+
+The subsystems are coupled only through the n contact forces. With T_i the dynamic tyre force
+(extension positive) of axle i,
+
+    T_i = k_i (z_ci - w(x_i) - r(x_i)) + c_i (z_ci' - dw/dt(x_i) - v w'(x_i) - v r'(x_i))
+
+(convective terms, paper Eqs. 2, 21, 27), the deck carries T_i - W_i at x_i through the
+Hermite shape functions (Eqs. 16-18, 22-23) while the axle is on the deck (Eq. 5), and the
+contact DOF carries -T_i. T is an algebraic function of the state: T = E(t) s + e(t).
+
+Newmark's average-acceleration rule (gamma = 1/2, beta = 1/4) is the trapezoidal rule of this
+first-order system. Per step, s_{n+1} = Phi s_n + Gamma (u_n + u_{n+1}), with the generalised
+forces u = B T + f. Phi and Gamma are constant (block-diagonal); the coupling enters as a
+rank-n correction solved through an n x n system (Sherman-Morrison-Woodbury):
+
+    w   = Phi s_n + G_n T_n + Gamma (f_n + f_{n+1})      (G = Gamma B)
+    T_{n+1} = (I - E G)^-1 (E w + e)_{n+1},  s_{n+1} = w + G_{n+1} T_{n+1}.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from vbi_env.config import ConfigError, SolverConfig
+from vbi_env.core.bridge import Bridge, hermite_shape
+from vbi_env.core.vehicle import Vehicle
+
+__all__ = [
+    "CoupledModel",
+    "DtWarning",
+    "StepCoefficients",
+    "check_time_step",
+    "default_monitor",
+]
+
+
+class DtWarning(UserWarning):
+    """The time step is coarse for a frequency the model carries."""
+
+
+def default_monitor(bridge: Bridge) -> np.ndarray:
+    """Midspan of span 1, its quarter points, then midspan and quarter points of later spans."""
+    pts = []
+    for a, b in bridge.span_ranges:
+        L = b - a
+        pts.extend([a + 0.5 * L, a + 0.25 * L, a + 0.75 * L])
+    return np.array(pts)
+
+
+def check_time_step(model: CoupledModel, speed: float, road_model=None) -> None:
+    """Warn (:class:`DtWarning`) when dt resolves an excitation with fewer than 10 steps.
+
+    Excitations: the vehicle's highest natural frequency, the wheel passing rate of the
+    shortest road wavelength (speed / wavelength), and the first bridge mode. Retained bridge
+    modes above these respond quasi-statically, which the A-stable trapezoidal rule reproduces
+    at any step, so they do not trigger the warning.
+    """
+    f_veh = float(model.vehicle.natural_frequencies().max())
+    f_road = 0.0
+    if road_model is not None and not road_model.smooth:
+        f_road = speed / road_model.shortest_wavelength
+    f1 = float(model.omega[0] / (2 * np.pi))
+    f_exc = max(f_veh, f_road, f1)
+    if model.dt > 1.0 / (10.0 * f_exc):
+        which = (
+            "the wheel passing rate of the shortest road wavelength"
+            if f_exc == f_road
+            else "the vehicle's highest natural frequency"
+            if f_exc == f_veh
+            else "the first bridge mode"
+        )
+        warnings.warn(
+            f"dt = {model.dt:g} s gives fewer than 10 steps per period at {f_exc:.3g} Hz "
+            f"({which}); results may be inaccurate",
+            DtWarning,
+            stacklevel=3,
+        )
+
+
+@dataclass
+class StepCoefficients:
+    """Position-dependent coefficients for steps j = 0..m of a chunk.
+
+    Leading axes ``(Bk, m+1)`` with Bk = 1 when the batch shares its kinematics.
+    """
+
+    phi: np.ndarray  # (Bk, m+1, n, K) modal shapes at the axles (0 off the deck)
+    E: np.ndarray  # (Bk, m+1, n, S)
+    G: np.ndarray  # (Bk, m+1, S, n)
+    inv: np.ndarray  # (Bk, m+1, n, n) = (I - E G)^-1
+    LE: np.ndarray  # (Bk, m+1, n, S) = inv @ E
+    g: np.ndarray  # (Bk, m, S) = Gamma (f_j + f_{j+1})
+    fb_known: np.ndarray  # (Bk, m+1, K) modal static/known forces
+    fv_known: np.ndarray  # (Bk, m+1, nv) known vehicle forces (engine, load transfer)
+    static_deflection: np.ndarray  # (Bk, m+1, n_mon) influence-line static deflection
+    static_moment: np.ndarray  # (Bk, m+1, n_mon)
+    residual: np.ndarray | None  # (Bk, m+1, n, 2 n_mon) dropped modes' static ILs, or None
+    positions: np.ndarray  # (Bk, m+1, n) axle positions
+    on_deck: np.ndarray  # (Bk, m+1, n)
+
+
+class CoupledModel:
+    """Bridge + vehicle discretised for time step ``solver.dt`` (s).
+
+    ``monitor``: deck positions (m) of the monitored points; the first is the primary point.
+    """
+
+    def __init__(self, bridge: Bridge, vehicle: Vehicle, solver: SolverConfig, monitor=None):
+        self.bridge = bridge
+        self.vehicle = vehicle
+        self.solver = solver
+        self.dt = solver.dt
+        self.interaction = solver.interaction
+        if monitor is None:
+            monitor = default_monitor(bridge)
+        monitor = np.atleast_1d(np.asarray(monitor, dtype=float))
+        for i, x in enumerate(monitor):
+            if not np.isfinite(x) or x < 0 or x > bridge.length:
+                raise ConfigError(
+                    f"monitor[{i}] = {x!r} is not allowed: monitored points must be on the deck, "
+                    f"in [0, {bridge.length:g}] m"
+                )
+        self.monitor = monitor
+        self._choose_modes()
+        self._check_dt()
+        self._build_tables()
+        self._build_vehicle()
+        self._discretise()
+
+    # ------------------------------------------------------------------ set-up
+    def _choose_modes(self) -> None:
+        _omega_all, _ = self.bridge.modes(1)
+        n_all = self.bridge.n_modes
+        modes = self.solver.modes
+        if modes is None:
+            k = n_all
+        elif modes == "auto":
+            f = self.bridge.natural_frequencies()
+            k = max(1, int(np.sum(f <= self.solver.modal_cutoff)))
+        else:
+            if modes > n_all:
+                raise ConfigError(
+                    f"modes = {modes!r} is not allowed: the FE model has {n_all} modes "
+                    "(use None for all)"
+                )
+            k = modes
+        self.n_modes = k
+        self.full_model = k == n_all
+        self.omega, self.shapes = self.bridge.modes(k)
+        self.zeta = self.bridge.damping_ratios(k)
+
+    def _check_dt(self) -> None:
+        dt = self.dt
+        fv = self.vehicle.natural_frequencies()
+        f1 = self.bridge.natural_frequencies(1)[0]
+        f_check = max(float(fv.max()), float(f1))
+        if dt > 1.0 / (4.0 * f_check):
+            raise ConfigError(
+                f"dt = {dt!r} is not allowed: too coarse to resolve the model (highest vehicle "
+                f"frequency {fv.max():.3g} Hz, first bridge mode {f1:.3g} Hz); dt must be "
+                f"<= {1.0 / (4.0 * f_check):.3g} s"
+            )
+
+    def _build_tables(self) -> None:
+        b = self.bridge
+        mon = self.monitor
+        self.deflection_rows = b.field_rows(mon, "deflection") @ self.shapes  # (n_mon, K)
+        self.velocity_rows = self.deflection_rows
+        self.moment_rows = b.field_rows(mon, "bending_moment") @ self.shapes
+        il = np.concatenate(
+            [b.influence_vectors(mon, "deflection"), b.influence_vectors(mon, "bending_moment")],
+            axis=1,
+        )
+        self.n_monitor = len(mon)
+        # per-element nodal values: [modes | static deflection ILs | static moment ILs]
+        self.element_values = b.element_table(np.concatenate([self.shapes, il], axis=1))
+        # static correction (mode acceleration): the dropped modes' quasi-static share of the
+        # monitored deflection/moment under a unit downward load at x is
+        # IL_exact(x) - IL_modal(x) = IL_exact(x) + phi(x) @ residual_map
+        self.static_correction = self.solver.static_correction and not self.full_model
+        rows = np.concatenate([self.deflection_rows, self.moment_rows])  # (2 nm, K)
+        self.residual_map = (rows / self.omega**2).T  # (K, 2 nm)
+
+    def _build_vehicle(self) -> None:
+        v = self.vehicle
+        self.n_axles = v.n_axles
+        self.nv = v.n_dofs
+        self.static_loads = v.static_axle_loads
+        self.contact_stiffness = v.contact_stiffness
+        self.contact_damping = v.contact_damping
+
+    def _discretise(self) -> None:
+        K, nv, n, h = self.n_modes, self.nv, self.n_axles, self.dt
+        S = 2 * K + 2 * nv
+        self.state_size = S
+        self.iq = slice(0, K)
+        self.iqd = slice(K, 2 * K)
+        self.iz = slice(2 * K, 2 * K + nv)
+        self.izd = slice(2 * K + nv, S)
+        # bridge: per-mode 2x2 trapezoidal maps
+        w, z = self.omega, self.zeta
+        A = np.zeros((K, 2, 2))
+        A[:, 0, 1] = 1.0
+        A[:, 1, 0] = -(w**2)
+        A[:, 1, 1] = -2.0 * z * w
+        eye = np.eye(2)
+        lhs = eye - 0.5 * h * A
+        phi_b = np.linalg.solve(lhs, eye + 0.5 * h * A)  # (K, 2, 2)
+        rhs = np.broadcast_to(0.5 * h * np.array([0.0, 1.0]), (K, 2))[..., None]
+        gam_b = np.linalg.solve(lhs, rhs)[..., 0]
+        self.bridge_phi = phi_b
+        self.bridge_gamma = gam_b  # (K, 2): increments of (q, q') per unit modal force
+        # vehicle: dense first-order block
+        Mv = self.vehicle.dof_mass
+        Av = np.zeros((2 * nv, 2 * nv))
+        Av[:nv, nv:] = np.eye(nv)
+        Av[nv:, :nv] = -self.vehicle.stiffness / Mv[:, None]
+        Av[nv:, nv:] = -self.vehicle.damping / Mv[:, None]
+        Fv = np.zeros((2 * nv, nv))
+        Fv[nv:] = np.diag(1.0 / Mv)
+        lhs_v = np.eye(2 * nv) - 0.5 * h * Av
+        self.vehicle_phi = np.linalg.solve(lhs_v, np.eye(2 * nv) + 0.5 * h * Av)
+        self.vehicle_gamma = np.linalg.solve(lhs_v, 0.5 * h * Fv)  # (2nv, nv)
+        self.vehicle_A = Av
+        # assembled (dense) Phi for small models; structured application for large ones
+        Phi = np.zeros((S, S))
+        kk = np.arange(K)
+        Phi[kk, kk] = phi_b[:, 0, 0]
+        Phi[kk, K + kk] = phi_b[:, 0, 1]
+        Phi[K + kk, kk] = phi_b[:, 1, 0]
+        Phi[K + kk, K + kk] = phi_b[:, 1, 1]
+        Phi[2 * K :, 2 * K :] = self.vehicle_phi
+        self.Phi = Phi
+        self.PhiT = np.ascontiguousarray(Phi.T)
+        self.dense_phi = S <= 160
+        # vehicle columns of G (constant): contact DOF i receives -T_i
+        Gv = np.zeros((2 * nv, n))
+        for i, d in enumerate(self.vehicle.contact_dof):
+            Gv[:, i] = -self.vehicle_gamma[:, d]
+        self.G_vehicle = Gv
+        self.contact_z = 2 * K + self.vehicle.contact_dof
+        self.contact_zd = 2 * K + nv + self.vehicle.contact_dof
+        self._output_maps()
+
+    def _output_maps(self) -> None:
+        """Linear maps from (s, T, known vehicle forces) to the monitored outputs.
+
+        Columns: deflection at the monitors, bending moment at the monitors, body accelerations.
+        """
+        K, nv, n, nm = self.n_modes, self.nv, self.n_axles, self.n_monitor
+        v = self.vehicle
+        body = v.body_dof
+        mb = v.dof_mass[body]
+        R = np.zeros((self.state_size, 2 * nm + n))
+        R[:K, :nm] = self.deflection_rows.T
+        R[:K, nm : 2 * nm] = self.moment_rows.T
+        R[2 * K : 2 * K + nv, 2 * nm :] = -v.stiffness[body].T / mb
+        R[2 * K + nv :, 2 * nm :] = -v.damping[body].T / mb
+        RT = np.zeros((n, 2 * nm + n))
+        for i in range(n):
+            for a in range(n):
+                if v.contact_dof[i] == body[a]:
+                    RT[i, 2 * nm + a] = -1.0 / mb[a]
+        Rf = np.zeros((nv, 2 * nm + n))
+        Rf[body, 2 * nm + np.arange(n)] = 1.0 / mb
+        self.output_state = R
+        self.output_force = RT
+        self.output_known = Rf
+
+    # ------------------------------------------------------------------ per-step coefficients
+    def apply_phi(self, s: np.ndarray) -> np.ndarray:
+        """Phi @ s for a batch of states (B, S)."""
+        if self.dense_phi:
+            return s @ self.PhiT
+        K = self.n_modes
+        out = np.empty_like(s)
+        q, qd = s[:, :K], s[:, K : 2 * K]
+        p = self.bridge_phi
+        out[:, :K] = p[:, 0, 0] * q + p[:, 0, 1] * qd
+        out[:, K : 2 * K] = p[:, 1, 0] * q + p[:, 1, 1] * qd
+        out[:, 2 * K :] = s[:, 2 * K :] @ self.vehicle_phi.T
+        return out
+
+    def shapes_at(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Modal shapes, their slopes, static ILs (deflection | moment) at positions x (m).
+
+        Returns phi (..., K), dphi (..., K), il (..., 2 n_mon), on_deck (...); zero off the deck.
+        """
+        b = self.bridge
+        x = np.asarray(x, dtype=float)
+        on = (x >= 0.0) & (x <= b.length)
+        e, xi = b.locate(np.where(on, x, 0.0))
+        Le = b.element_length[e]
+        vals = self.element_values[e]  # (..., 4, C)
+        N0 = hermite_shape(xi, Le, 0)
+        N1 = hermite_shape(xi, Le, 1)
+        K = self.n_modes
+        allv = np.einsum("...j,...jc->...c", N0, vals)
+        dphi = np.einsum("...j,...jc->...c", N1, vals[..., :K])
+        mask = on[..., None]
+        return allv[..., :K] * mask, dphi * mask, allv[..., K:] * mask, on
+
+    def coefficients(self, x_front, speed, time, accel) -> StepCoefficients:
+        """Coefficients for steps j = 0..m from kinematics arrays of shape (Bk, m+1).
+
+        ``x_front`` front-axle position (m), ``speed`` (m/s), ``time`` (s), ``accel``
+        (m/s^2, for the braking load transfer; held over each step interval).
+        """
+        K, n, nv, S = self.n_modes, self.n_axles, self.nv, self.state_size
+        X = x_front[..., None] - self.vehicle.axle_offsets  # (Bk, m1, n)
+        phi, dphi, il, on = self.shapes_at(X)
+        kc, cc = self.contact_stiffness, self.contact_damping
+        v = speed[..., None, None]
+        lead = X.shape[:-1]
+        E = np.zeros((*lead, n, S))
+        E[..., :K] = -(kc[:, None] * phi + cc[:, None] * v * dphi)
+        E[..., K : 2 * K] = -cc[:, None] * phi
+        ar = np.arange(n)
+        E[..., ar, self.contact_z] = kc
+        E[..., ar, self.contact_zd] = cc
+        G = np.zeros((*lead, S, n))
+        if self.interaction:
+            gb = self.bridge_gamma  # (K, 2)
+            phiT = np.swapaxes(phi, -1, -2)  # (..., K, n)
+            G[..., :K, :] = gb[:, 0, None] * phiT
+            G[..., K : 2 * K, :] = gb[:, 1, None] * phiT
+        G[..., 2 * K :, :] = self.G_vehicle
+        EG = E @ G
+        inv = np.linalg.inv(np.eye(n) - EG)
+        LE = inv @ E
+        # known forces: static axle loads on the deck, engine, braking load transfer
+        W = self.static_loads
+        fb = -np.einsum("...nk,n->...k", phi, W)
+        fv = np.zeros((*lead, nv))
+        body = self.vehicle.body_dof
+        if self.vehicle.has_engine:
+            fv[..., body] += self.vehicle.engine_forces(time)
+        if accel is not None and np.any(accel):
+            fv[..., body] += self.vehicle.load_transfer(accel)
+        fb_sum = fb[:, :-1] + fb[:, 1:]
+        fv_sum = fv[:, :-1] + fv[:, 1:]
+        g = np.empty((*fb_sum.shape[:-1], S))
+        g[..., :K] = self.bridge_gamma[:, 0] * fb_sum
+        g[..., K : 2 * K] = self.bridge_gamma[:, 1] * fb_sum
+        g[..., 2 * K :] = fv_sum @ self.vehicle_gamma.T
+        nm = self.n_monitor
+        static_def = np.einsum("...nc,n->...c", il[..., :nm], W)
+        static_mom = np.einsum("...nc,n->...c", il[..., nm:], W)
+        residual = il + phi @ self.residual_map if self.static_correction else None
+        return StepCoefficients(
+            phi=phi,
+            E=E,
+            G=G,
+            inv=inv,
+            LE=LE,
+            g=g,
+            fb_known=fb,
+            fv_known=fv,
+            static_deflection=static_def,
+            static_moment=static_mom,
+            residual=residual,
+            positions=X,
+            on_deck=on,
+        )
+
+    def deck_loads(self, T: np.ndarray) -> np.ndarray:
+        """Downward forces on the deck (N) per axle from dynamic tyre forces T (..., n)."""
+        W = self.static_loads
+        return (W - T) if self.interaction else np.broadcast_to(W, T.shape)
+
+    def monitored(self, s: np.ndarray, T: np.ndarray, x_front: np.ndarray) -> np.ndarray:
+        """Deflection (m) and bending moment (N m) at the monitors, (B, 2 n_mon), for states
+        s (B, S), forces T (B, n) and front-axle positions (B,), statically corrected."""
+        rows = np.concatenate([self.deflection_rows, self.moment_rows])
+        out = s[:, self.iq] @ rows.T
+        if self.static_correction:
+            X = np.asarray(x_front, dtype=float)[:, None] - self.vehicle.axle_offsets
+            phi, _, il, _ = self.shapes_at(X)
+            res = il + phi @ self.residual_map  # (B, n, 2 nm)
+            out += np.einsum("bnc,bn->bc", res, self.deck_loads(T))
+        return out
+
+    def road_forcing(self, road_r: np.ndarray, road_slope: np.ndarray, speed) -> np.ndarray:
+        """e = -k r - c v r' per axle (N); inputs (B, m1, n), speed broadcastable (B|1, m1)."""
+        return -(
+            self.contact_stiffness * road_r
+            + self.contact_damping * np.asarray(speed)[..., None] * road_slope
+        )
+
+    # ------------------------------------------------------------------ states
+    def equilibrium_state(self, batch: int, road_r: np.ndarray) -> np.ndarray:
+        """Bridge at rest, unloaded; vehicle at rest in static equilibrium on the road.
+
+        ``road_r`` (B, n): road elevation under each axle (m). Every vehicle DOF of axle i is
+        set to r(x_i); velocities zero (MODEL.md Sec. 2).
+        """
+        s = np.zeros((batch, self.state_size))
+        for i in range(self.n_axles):
+            dofs = [self.vehicle.body_dof[i], self.vehicle.contact_dof[i]]
+            for d in set(dofs):
+                s[:, 2 * self.n_modes + d] = road_r[:, i]
+        return s
+
+    def unstretched_axle_state(self, s: np.ndarray, axle: int, contact_height: np.ndarray) -> None:
+        """Logic-control entry (paper Eqs. 3-5): set axle ``axle`` of states s (B, S) at rest
+        with unstretched springs above the contact point at ``contact_height`` (B,) (m)."""
+        v = self.vehicle
+        ax = v.config.axles[axle]
+        K = self.n_modes
+        cd = v.contact_dof[axle]
+        bd = v.body_dof[axle]
+        z_c = contact_height + v.static_axle_loads[axle] / v.contact_stiffness[axle]
+        s[:, 2 * K + cd] = z_c
+        s[:, 2 * K + self.nv + cd] = 0.0
+        if bd != cd:
+            s[:, 2 * K + bd] = z_c + 9.81 * ax.body_mass / ax.suspension_stiffness
+            s[:, 2 * K + self.nv + bd] = 0.0
+
+    def contact_force(self, s: np.ndarray, coef_E: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """T = E s + e for states (B, S) with E (Bk, n, S) and e (B, n)."""
+        return np.einsum("...ns,...s->...n", coef_E, s) + e
+
+    def describe(self) -> dict:
+        return {
+            "modes": self.n_modes,
+            "full_model": self.full_model,
+            "highest_mode_hz": float(self.omega[-1] / (2 * np.pi)),
+            "state_size": self.state_size,
+        }

@@ -1,0 +1,325 @@
+"""Stochastic road profiles after ISO 8608 by harmonic superposition (paper Eqs. 31-34).
+
+r(x) = sum_k A_k cos(omega_k x + phi_k), with omega_k at the centres of M equal bands, A_k =
+sqrt(2 S(k) delta) and phases phi_k uniform in [0, 2 pi) from a ``numpy.random.Generator``.
+Three conventions (MODEL.md Sec. 3):
+
+- ``"iso"``: G_d(n) = G_d(n0) (n / n0)^-w, n in cycles/m, n0 = 0.1 cycle/m (default).
+- ``"paper-literal"``: the same with n0 = 1/(2 pi) cycle/m, as the paper quotes it.
+- ``"paper-angular"``: band and Omega0 = 1/(2 pi) read as angular wavenumbers (rad/m),
+  S(Omega) = S_r (Omega / Omega0)^-w, A_k = sqrt(2 S(Omega_k) dOmega). A hypothesis.
+
+Profiles evaluate exactly anywhere (``elevation``/``slope``/``curvature``) and exactly on
+uniform grids through the chirp z-transform (``on_grid``; Bluestein's algorithm on scipy.fft,
+O(N log N)).
+:class:`RoadTable` holds a batch of profiles tabulated on one grid and interpolates them with
+quintic Hermite polynomials for the solver (error below 1e-7 of the roughness, see tests).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft
+
+from vbi_env.config import RoadConfig
+
+__all__ = ["RoadModel", "RoadProfile", "RoadTable", "build_road"]
+
+ISO_REFERENCE_WAVENUMBER = 0.1  # cycle/m
+PAPER_REFERENCE_WAVENUMBER = 1.0 / (2.0 * np.pi)  # cycle/m (paper-literal) or rad/m (angular)
+
+
+class RoadModel:
+    """The spectral model of a road (a :class:`RoadConfig` turned into harmonics).
+
+    ``wavenumbers`` (rad/m) and ``amplitudes`` (m) of the M harmonics; ``sample(rng)`` draws a
+    :class:`RoadProfile`. Spectra: ``psd`` in the convention's own units, ``psd_cycles`` the
+    equivalent one-sided displacement PSD in m^3 against n in cycle/m.
+    """
+
+    def __init__(self, config: RoadConfig):
+        self.config = config
+        c = config
+        lo, hi = c.band
+        M = c.harmonics
+        self.angular = c.convention == "paper-angular"
+        self.reference = (
+            ISO_REFERENCE_WAVENUMBER if c.convention == "iso" else PAPER_REFERENCE_WAVENUMBER
+        )
+        delta = (hi - lo) / M
+        centres = lo + (np.arange(M) + 0.5) * delta  # paper Eq. 32
+        self.band_centres = centres  # in the convention's units (cycle/m or rad/m)
+        self.band_width = delta
+        self.wavenumbers = centres if self.angular else 2.0 * np.pi * centres  # rad/m
+        amp = np.sqrt(2.0 * self.psd(centres) * delta)  # paper Eq. 33
+        if c.patch_length > 0:
+            n_cyc = self.wavenumbers / (2 * np.pi)
+            amp = amp * np.abs(np.sinc(n_cyc * c.patch_length))
+        self.amplitudes = amp
+
+    @property
+    def smooth(self) -> bool:
+        return self.config.gd == 0.0
+
+    def psd(self, k: np.ndarray) -> np.ndarray:
+        """Target PSD at wavenumber k in the convention's units (paper Eq. 34), m^3."""
+        k = np.asarray(k, dtype=float)
+        return self.config.gd * (k / self.reference) ** (-self.config.waviness)
+
+    def psd_cycles(self, n: np.ndarray) -> np.ndarray:
+        """One-sided displacement PSD (m^3 = m^2/(cycle/m)) at n (cycle/m), band-limited."""
+        n = np.asarray(n, dtype=float)
+        lo, hi = self.config.band
+        if self.angular:
+            k = 2 * np.pi * n
+            out = 2 * np.pi * self.psd(k)
+            inside = (k >= lo) & (k <= hi)
+        else:
+            out = self.psd(n)
+            inside = (n >= lo) & (n <= hi)
+        return np.where(inside, out, 0.0)
+
+    @property
+    def variance(self) -> float:
+        """Variance of the generated profile, sum A_k^2 / 2 (m^2)."""
+        return float(0.5 * np.sum(self.amplitudes**2))
+
+    @property
+    def shortest_wavelength(self) -> float:
+        """Shortest wavelength in the band (m)."""
+        return float(2 * np.pi / self.wavenumbers.max())
+
+    def sample(self, rng: np.random.Generator) -> RoadProfile:
+        """Draw one profile: M phases uniform in [0, 2 pi) from ``rng`` (always M draws, even for
+        a smooth road, so later draws from the same generator do not depend on roughness)."""
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng = {rng!r} is not allowed: must be a numpy.random.Generator")
+        phases = rng.uniform(0.0, 2.0 * np.pi, self.config.harmonics)
+        return RoadProfile(self.wavenumbers, self.amplitudes, phases)
+
+
+class RoadProfile:
+    """One road profile: r(x) = sum_k A_k cos(omega_k x + phi_k) (m), x in m."""
+
+    def __init__(self, wavenumbers: np.ndarray, amplitudes: np.ndarray, phases: np.ndarray):
+        self.wavenumbers = np.asarray(wavenumbers, dtype=float)
+        self.amplitudes = np.asarray(amplitudes, dtype=float)
+        self.phases = np.asarray(phases, dtype=float)
+
+    @property
+    def smooth(self) -> bool:
+        return not np.any(self.amplitudes)
+
+    def _derivative(self, x: np.ndarray, order: int) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        out = np.zeros(x.shape)
+        if self.smooth:
+            return out
+        flat = x.reshape(-1)
+        res = out.reshape(-1)
+        w, a, p = self.wavenumbers, self.amplitudes * self.wavenumbers**order, self.phases
+        for start in range(0, flat.size, 2048):  # bounded memory
+            arg = np.multiply.outer(flat[start : start + 2048], w) + p + order * (np.pi / 2)
+            res[start : start + 2048] = np.cos(arg) @ a
+        return out
+
+    def elevation(self, x) -> np.ndarray:
+        """r(x) in m (exact harmonic sum)."""
+        return self._derivative(x, 0)
+
+    def slope(self, x) -> np.ndarray:
+        """r'(x) (dimensionless, exact)."""
+        return self._derivative(x, 1)
+
+    def curvature(self, x) -> np.ndarray:
+        """r''(x) in 1/m (exact)."""
+        return self._derivative(x, 2)
+
+    def on_grid(self, x0: float, spacing: float, n: int) -> np.ndarray:
+        """r, r', r'' exactly at x0 + j spacing, j < n, by chirp z-transform: shape (3, n)."""
+        return _grid_values([self], x0, spacing, n)[0]
+
+
+def _grid_values(profiles: list[RoadProfile], x0: float, spacing: float, n: int) -> np.ndarray:
+    """(B, 3, n) values r, r', r'' of profiles sharing wavenumbers, on a uniform grid.
+
+    Harmonic wavenumbers are equally spaced, so sum_k c_k exp(i omega_k x_j) is a chirp
+    z-transform in k evaluated along the unit circle with ratio exp(i d_omega h).
+    """
+    out = np.zeros((len(profiles), 3, n))
+    rough = [i for i, p in enumerate(profiles) if not p.smooth]
+    if not rough:
+        return out
+    w = profiles[rough[0]].wavenumbers
+    M = len(w)
+    if M == 1:
+        x = x0 + spacing * np.arange(n)
+        for i in rough:
+            p = profiles[i]
+            out[i] = [p.elevation(x), p.slope(x), p.curvature(x)]
+        return out
+    dw = (w[-1] - w[0]) / (M - 1)
+    amp = np.stack([profiles[i].amplitudes for i in rough])
+    ph = np.stack([profiles[i].phases for i in rough])
+    factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)
+    carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
+    plan = _ChirpPlan(M, dw * spacing, n)
+    block = 32  # profiles per FFT batch: keeps the work arrays in cache
+    for start in range(0, len(rough), block):
+        sel = slice(start, start + block)
+        coef = amp[sel] * np.exp(1j * (ph[sel] + (w - w[0]) * x0))
+        z = plan(coef[:, None, :] * factors)
+        z *= carrier
+        out[rough[sel]] = z.real
+    return out
+
+
+class _ChirpPlan:
+    """X[..., j] = sum_k c[..., k] exp(i theta j k) for j < n (Bluestein's algorithm).
+
+    The chirp z-transform on the unit circle (what scipy.signal.CZT computes), written on
+    scipy.fft with the chirps and the kernel's FFT prepared once: CZT's generic path cost ~10x
+    two FFTs here. Chirp phases come from exact integer squares; accurate to rounding (tests).
+    """
+
+    def __init__(self, m: int, theta: float, n: int):
+        self.m, self.n = m, n
+        self.length = scipy.fft.next_fast_len(m + n - 1)
+        k = np.arange(max(m, n), dtype=float)
+        chirp = np.exp(0.5j * theta * k * k)
+        self.chirp_in = chirp[:m]
+        self.chirp_out = chirp[:n]
+        b = np.zeros(self.length, dtype=complex)
+        b[:n] = np.conj(chirp[:n])
+        b[self.length - m + 1 :] = np.conj(chirp[1:m][::-1])
+        self.kernel = scipy.fft.fft(b)
+
+    def __call__(self, coef: np.ndarray) -> np.ndarray:
+        fa = scipy.fft.fft(coef * self.chirp_in, n=self.length, axis=-1)
+        fa *= self.kernel
+        out = scipy.fft.ifft(fa, axis=-1, overwrite_x=True)[..., : self.n]
+        out *= self.chirp_out
+        return out
+
+
+class RoadTable:
+    """A batch of road profiles tabulated on one uniform grid, interpolated by quintic Hermite.
+
+    Grid ``x0 + j h`` (m) covering the path; node values r, r', r'' are exact (chirp z). The
+    interpolant reproduces each harmonic with error below (omega h)^6 / 46080 of its amplitude;
+    the default h = shortest wavelength / 16 bounds it by 8e-8. Queries outside the grid fall
+    back to the exact harmonic sum.
+    """
+
+    def __init__(self, profiles: list[RoadProfile], x_min: float, x_max: float, spacing=None):
+        self.profiles = list(profiles)
+        self.batch = len(self.profiles)
+        self.smooth = all(p.smooth for p in self.profiles)
+        if spacing is None:
+            wmax = max((p.wavenumbers.max() for p in self.profiles if not p.smooth), default=1.0)
+            spacing = min(0.05, (2 * np.pi / wmax) / 16)
+        self.spacing = float(spacing)
+        self.x0 = float(x_min) - 2 * self.spacing
+        n = int(np.ceil((x_max - self.x0) / self.spacing)) + 3
+        self.n = n
+        self.x_end = self.x0 + (n - 1) * self.spacing
+        # layout (B, n, 3): node j holds (r, r', r'') contiguous for fast gathers
+        if self.smooth:
+            self.values = None
+        else:
+            self.values = np.ascontiguousarray(
+                _grid_values(self.profiles, self.x0, self.spacing, n).transpose(0, 2, 1)
+            )
+
+    def replace(self, index: int, profile: RoadProfile) -> None:
+        """Replace profile ``index`` (vector-env resets) keeping the grid."""
+        self.profiles[index] = profile
+        if profile.smooth and self.values is None:
+            return
+        if self.values is None:
+            self.values = np.zeros((self.batch, self.n, 3))
+        self.values[index] = _grid_values([profile], self.x0, self.spacing, self.n)[0].T
+        self.smooth = all(p.smooth for p in self.profiles)
+
+    def take(self, indices) -> RoadTable:
+        """A table of a subset of the profiles (same grid)."""
+        new = RoadTable.__new__(RoadTable)
+        new.__dict__.update(self.__dict__)
+        new.profiles = [self.profiles[i] for i in indices]
+        new.batch = len(new.profiles)
+        new.values = None if self.values is None else self.values[np.asarray(indices)]
+        new.smooth = all(p.smooth for p in new.profiles)
+        return new
+
+    def evaluate(self, x: np.ndarray, per_profile: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """r (m) and r' at positions x (m).
+
+        ``per_profile=False``: x of any shape is shared by the batch; ``True``: x has shape
+        (B, ...), one row per profile. Returns two arrays of shape (B, ...).
+        """
+        x = np.asarray(x, dtype=float)
+        shared = not per_profile
+        if per_profile and (x.ndim == 0 or x.shape[0] != self.batch):
+            raise ValueError(
+                f"x.shape = {x.shape} is not allowed: per-profile positions need shape "
+                f"({self.batch}, ...)"
+            )
+        shape = (self.batch, *x.shape) if shared else x.shape
+        if self.smooth:
+            return np.zeros(shape), np.zeros(shape)
+        s = (x - self.x0) / self.spacing
+        outside = (s < 0) | (s > self.n - 1)
+        j = np.clip(np.floor(s).astype(np.intp), 0, self.n - 2)
+        t = np.clip(s - j, 0.0, 1.0)
+        h = self.spacing
+        # quintic Hermite basis on [0, 1] for values, first and second derivatives
+        t2 = t * t
+        t3 = t2 * t
+        t4 = t3 * t
+        t5 = t4 * t
+        b = np.stack(
+            [
+                1 - 10 * t3 + 15 * t4 - 6 * t5,
+                h * (t - 6 * t3 + 8 * t4 - 3 * t5),
+                h * h * 0.5 * (t2 - 3 * t3 + 3 * t4 - t5),
+                10 * t3 - 15 * t4 + 6 * t5,
+                h * (-4 * t3 + 7 * t4 - 3 * t5),
+                h * h * 0.5 * (t3 - 2 * t4 + t5),
+            ],
+            axis=-1,
+        )
+        db = np.stack(
+            [
+                (-30 * t2 + 60 * t3 - 30 * t4) / h,
+                1 - 18 * t2 + 32 * t3 - 15 * t4,
+                h * 0.5 * (2 * t - 9 * t2 + 12 * t3 - 5 * t4),
+                (30 * t2 - 60 * t3 + 30 * t4) / h,
+                -12 * t2 + 28 * t3 - 15 * t4,
+                h * 0.5 * (3 * t2 - 8 * t3 + 5 * t4),
+            ],
+            axis=-1,
+        )
+        flat = self.values.reshape(self.batch, -1)
+        cols = (3 * j)[..., None] + np.arange(6)
+        if shared:
+            vals = flat[:, cols]  # (B, ..., 6)
+        else:
+            rows = np.arange(self.batch).reshape((-1,) + (1,) * (x.ndim - 1) + (1,))
+            vals = flat[rows, cols]
+        r = np.einsum("...k,...k->...", vals, b)
+        dr = np.einsum("...k,...k->...", vals, db)
+        if np.any(outside):
+            for i, p in enumerate(self.profiles):
+                sel = outside if shared else outside[i]
+                if np.any(sel):
+                    xs = x[sel] if shared else x[i][sel]
+                    r[i][sel] = p.elevation(xs)
+                    dr[i][sel] = p.slope(xs)
+        return r, dr
+
+
+def build_road(config=None) -> RoadModel:
+    """Build a :class:`RoadModel` from ``None``/"smooth", a class letter, a dict or a config."""
+    if isinstance(config, RoadModel):
+        return config
+    return RoadModel(RoadConfig.coerce(config))

@@ -1,0 +1,276 @@
+"""The batched, stateful crossing simulator under :func:`vbi_env.simulate` and the envs.
+
+A :class:`Simulator` holds B crossings of one bridge and one vehicle, each with its own road
+profile, kinematics and state, and advances all of them by m integrator steps per call. The
+speed may change every call (``controlled=True``: a longitudinal acceleration per crossing and
+interval, MODEL.md Sec. 2); with one kinematic history for the whole batch every per-step
+matrix is shared, which is the fast path of the Monte Carlo study.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vbi_env.core.integrators import NonFiniteStateError, newmark_chunk, rk_merson_chunk
+from vbi_env.core.model import CoupledModel
+from vbi_env.core.response import ChunkResponse, RunningMaxima, chunk_response
+from vbi_env.core.road import RoadModel, RoadProfile, RoadTable
+
+__all__ = ["Simulator"]
+
+
+class Simulator:
+    """B crossings advanced together.
+
+    ``x_min``/``x_max`` (m): the range of axle positions the run can reach (it sets the road
+    table; positions outside it are evaluated exactly, more slowly). ``controlled``: speeds
+    follow accelerations given to :meth:`advance`; otherwise each crossing keeps the speed
+    given at :meth:`reset`.
+    """
+
+    def __init__(
+        self,
+        model: CoupledModel,
+        road_model: RoadModel,
+        batch: int,
+        *,
+        x_min: float,
+        x_max: float,
+        controlled: bool = False,
+    ):
+        self.model = model
+        self.road_model = road_model
+        self.batch = int(batch)
+        self.controlled = controlled
+        self.x_min = float(x_min)
+        self.x_max = float(x_max)
+        B, S, n = self.batch, model.state_size, model.n_axles
+        self.s = np.zeros((B, S))
+        self.T = np.zeros((B, n))
+        self.step = np.zeros(B, dtype=np.int64)
+        self.x_origin = np.zeros(B)
+        self.x = np.zeros(B)
+        self.speed = np.zeros(B)
+        self.accel = np.zeros(B)
+        self.running = RunningMaxima.zeros(B, model.n_monitor, n)
+        self.roads: RoadTable | None = None
+        self.last_response: ChunkResponse | None = None
+        self.unilateral = model.solver.contact == "unilateral"
+        self.logic_control = model.solver.initial_state == "logic-control"
+        self.integrator = model.solver.integrator
+        self._rk_h: float | None = None
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def time(self) -> np.ndarray:
+        """(B,) simulated time of each crossing (s)."""
+        return self.step * self.model.dt
+
+    def _road(self, X: np.ndarray, shared: bool) -> tuple[np.ndarray, np.ndarray]:
+        if shared:
+            return self.roads.evaluate(X[0])
+        return self.roads.evaluate(X, per_profile=True)
+
+    def _kinematics(self, m: int, accel, index=None):
+        """x, v, t, a arrays (Bk, m+1) for the next m steps; Bk = 1 when shared."""
+        dt = self.model.dt
+        sl = slice(None) if index is None else index
+        step = self.step[sl]
+        j = np.arange(m + 1)
+        if not self.controlled or accel is None:
+            xo, v = self.x_origin[sl], self.speed[sl]
+            shared = bool(np.all(xo == xo[0]) and np.all(v == v[0]) and np.all(step == step[0]))
+            if shared:
+                xo, v, step = xo[:1], v[:1], step[:1]
+            t = (step[:, None] + j) * dt
+            x = xo[:, None] + v[:, None] * t
+            vv = np.broadcast_to(v[:, None], x.shape).copy()
+            return x, vv, t, None, shared
+        a = np.asarray(accel, dtype=float)[sl]
+        x0, v0 = self.x[sl], self.speed[sl]
+        shared = bool(
+            np.all(x0 == x0[0])
+            and np.all(v0 == v0[0])
+            and np.all(a == a[0])
+            and np.all(step == step[0])
+        )
+        if shared:
+            x0, v0, a, step = x0[:1], v0[:1], a[:1], step[:1]
+        tau = j * dt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_stop = np.where(a < 0, -v0 / np.where(a < 0, a, -1.0), np.inf)
+        te = np.minimum(tau[None, :], t_stop[:, None])
+        x = x0[:, None] + v0[:, None] * te + 0.5 * a[:, None] * te * te
+        v = np.maximum(v0[:, None] + a[:, None] * te, 0.0)
+        aa = np.where(tau[None, :] < t_stop[:, None], a[:, None], 0.0)
+        t = (step[:, None] + j) * dt
+        return x, v, t, aa, shared
+
+    # ------------------------------------------------------------------ reset
+    def reset(
+        self,
+        profiles: list[RoadProfile],
+        x0,
+        speed,
+        index=None,
+    ) -> None:
+        """Start crossings ``index`` (all if None) with front axle at ``x0`` (m) and ``speed``
+        (m/s), vehicle at rest in static equilibrium on its road profile, bridge at rest."""
+        m = self.model
+        if index is None:
+            idx = np.arange(self.batch)
+            if len(profiles) != self.batch:
+                raise ValueError(
+                    f"profiles has {len(profiles)} item(s), not allowed: need one per crossing "
+                    f"({self.batch})"
+                )
+            self.roads = RoadTable(profiles, self.x_min, self.x_max)
+        else:
+            idx = np.atleast_1d(np.asarray(index, dtype=np.intp))
+            if self.roads is None:
+                raise RuntimeError("reset() of all crossings must come first")
+            for i, p in zip(idx, profiles, strict=True):
+                self.roads.replace(int(i), p)
+        self.step[idx] = 0
+        self.x_origin[idx] = x0
+        self.x[idx] = x0
+        self.speed[idx] = speed
+        self.accel[idx] = 0.0
+        self.running.reset(idx)
+        sub = self.roads.take(idx) if index is not None else self.roads
+        X = self.x[idx][:, None] - m.vehicle.axle_offsets  # (b, n)
+        r, dr = sub.evaluate(X, per_profile=True)
+        s = m.equilibrium_state(len(idx), r)
+        if self.logic_control:
+            phi, _, _, on = m.shapes_at(X)
+            for i in range(m.n_axles):
+                rows = np.flatnonzero(on[:, i])
+                if len(rows):
+                    sub_s = s[rows]
+                    w_c = np.einsum("bk,bk->b", sub_s[:, m.iq], phi[rows, i])
+                    m.unstretched_axle_state(sub_s, i, w_c + r[rows, i])
+                    s[rows] = sub_s
+        self.s[idx] = s
+        coef = m.coefficients(
+            self.x[idx][:, None], self.speed[idx][:, None], self.time[idx][:, None], None
+        )
+        e = m.road_forcing(r, dr, self.speed[idx])
+        self.T[idx] = np.einsum("bns,bs->bn", coef.E[:, 0], s) + e
+        # step-0 statics count towards the maxima (zero unless an axle starts on the deck)
+        self.running.static_deflection[idx] = np.abs(coef.static_deflection[:, 0])
+        self.running.static_moment[idx] = np.abs(coef.static_moment[:, 0])
+        self.running.min_contact_force[idx] = m.static_loads - self.T[idx]
+
+    # ------------------------------------------------------------------ advance
+    def advance(self, m_steps: int, accel=None, record=frozenset()) -> ChunkResponse:
+        """Advance every crossing by ``m_steps`` steps of dt; ``accel`` (B,) m/s^2 when
+        controlled. Returns the requested histories of the new steps (m, B, ...)."""
+        model = self.model
+        if m_steps < 1:
+            raise ValueError(f"m_steps = {m_steps!r} is not allowed: must be >= 1")
+        if self.controlled and accel is not None:
+            accel = np.broadcast_to(np.asarray(accel, dtype=float), (self.batch,)).copy()
+            if not np.all(np.isfinite(accel)):
+                raise ValueError(f"accel = {accel.tolist()!r} is not allowed: must be finite")
+        x, v, t, a, shared = self._kinematics(m_steps, accel)
+        coef = model.coefficients(x, v, t, a)
+        r, dr = self._road(coef.positions, shared)
+        e = model.road_forcing(r, dr, v)
+        if self.integrator == "newmark":
+            events = self._entry_events(coef, r, shared) if self.logic_control else None
+            s_hist, T_hist = newmark_chunk(
+                model, coef, e, self.s, self.T, unilateral=self.unilateral, events=events
+            )
+        else:
+            s_hist, T_hist = self._rk_chunk(m_steps, accel, shared)
+        last = s_hist[-1]
+        if not (np.all(np.isfinite(last)) and np.all(np.isfinite(T_hist[-1]))):
+            bad = np.flatnonzero(~np.all(np.isfinite(last), axis=1))
+            raise NonFiniteStateError(
+                f"non-finite state in crossing(s) {bad.tolist()} between t = "
+                f"{self.time.min():.6g} s and t = {self.time.max() + m_steps * model.dt:.6g} s"
+            )
+        resp = chunk_response(model, coef, s_hist, T_hist, self.running, frozenset(record))
+        self.s = last.copy()
+        self.T = T_hist[-1].copy()
+        self.step += m_steps
+        xe, ve = x[:, -1], v[:, -1]
+        self.x = np.broadcast_to(xe, (self.batch,)).copy()
+        self.speed = np.broadcast_to(ve, (self.batch,)).copy()
+        if accel is not None:
+            self.accel = np.broadcast_to(a[:, -2], (self.batch,)).copy()
+        self.last_response = resp
+        return resp
+
+    def _entry_events(self, coef, r, shared):
+        """Logic-control: reset each axle to unstretched springs on the step it enters."""
+        on = coef.on_deck  # (Bk, m+1, n)
+        entered = on[:, 1:] & ~on[:, :-1]  # (Bk, m, n)
+        if not entered.any():
+            return None
+        model = self.model
+        steps = set(np.flatnonzero(entered.any(axis=(0, 2))) + 1)
+
+        def events(j, s, T):
+            if j not in steps:
+                return None
+            hit = set()
+            for i in np.flatnonzero(entered[:, j - 1].any(axis=0)):
+                rows = np.arange(s.shape[0]) if shared else np.flatnonzero(entered[:, j - 1, i])
+                bk = np.zeros(len(rows), dtype=int) if shared else rows
+                sub = s[rows]
+                w_c = np.einsum("bk,bk->b", sub[:, model.iq], coef.phi[bk, j, i])
+                model.unstretched_axle_state(sub, i, w_c + r[rows, j, i])
+                s[rows] = sub
+                hit.update(rows.tolist())
+            return np.array(sorted(hit), dtype=np.intp)
+
+        return events
+
+    def _rk_chunk(self, m_steps: int, accel, shared: bool):
+        dt = self.model.dt
+        if not self.controlled or accel is None:
+            xo, v, st = self.x_origin, self.speed, self.step
+            if shared:
+                xo, v, st = xo[:1], v[:1], st[:1]
+
+            def kin(tau):
+                t = st * dt + tau
+                return xo + v * t, v, t, None
+        else:
+            a = accel[:1] if shared else accel
+            x0 = self.x[:1] if shared else self.x
+            v0 = self.speed[:1] if shared else self.speed
+            st = self.step[:1] if shared else self.step
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_stop = np.where(a < 0, -v0 / np.where(a < 0, a, -1.0), np.inf)
+
+            def kin(tau):
+                te = np.minimum(tau, t_stop)
+                return (
+                    x0 + v0 * te + 0.5 * a * te * te,
+                    np.maximum(v0 + a * te, 0.0),
+                    st * dt + tau,
+                    np.where(tau < t_stop, a, 0.0),
+                )
+
+        def road_flat(X):
+            r, dr = self._road(X[:, None, :], shared)
+            return r[:, 0], dr[:, 0]
+
+        s_hist, T_hist, self._rk_h = rk_merson_chunk(
+            self.model, self.s, kin, road_flat, m_steps, h0=self._rk_h
+        )
+        return s_hist, T_hist
+
+    # ------------------------------------------------------------------ observation helpers
+    def deck_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Deflection (m, downward) and its rate (m/s) at the monitored points, (B, n_mon)."""
+        m = self.model
+        defl = m.monitored(self.s, self.T, self.x)[:, : m.n_monitor]
+        return defl, self.s[:, m.iqd] @ m.velocity_rows.T
+
+    def vehicle_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Vehicle DOF displacements (m, upward) and velocities (m/s), (B, nv)."""
+        m = self.model
+        return self.s[:, m.iz].copy(), self.s[:, m.izd].copy()
