@@ -76,7 +76,16 @@ class RunningMaxima:
 
 @dataclass
 class ChunkResponse:
-    """Outputs of one chunk of m steps (arrays (m, B, ...)); only what was requested."""
+    """Outputs of one chunk of m steps.
+
+    Always present: ``max_deflection`` (B, n_mon) max |deflection| (m), ``max_body_acceleration``
+    (B, n) max |body acceleration| (m/s^2) and ``min_contact_force`` (B, n) min tyre compression
+    (N) within this chunk. Histories (m, B, ...) only when requested.
+    """
+
+    max_deflection: np.ndarray | None = None
+    max_body_acceleration: np.ndarray | None = None
+    min_contact_force: np.ndarray | None = None
 
     deflection: np.ndarray | None = None
     velocity: np.ndarray | None = None
