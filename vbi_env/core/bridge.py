@@ -299,12 +299,14 @@ class Bridge:
         xi = (x - self.nodes[e]) / self.element_length[e]
         return e, xi
 
-    def field_rows(self, x: np.ndarray, quantity: str = "deflection") -> np.ndarray:
+    def field_rows(
+        self, x: np.ndarray, quantity: str = "deflection", side: str = "average"
+    ) -> np.ndarray:
         """Rows R (len(x), n_dofs) with quantity(x) = R @ u for a full-DOF vector u.
 
         ``quantity``: ``"displacement"`` (upward w), ``"deflection"`` (downward, = -w),
-        ``"slope"`` (dw/dx), or ``"bending_moment"`` (EI w'', sagging positive; averaged over
-        the two elements at a node).
+        ``"slope"`` (dw/dx), or ``"bending_moment"`` (EI w'', sagging positive). At a node the
+        moment is taken from the element on ``side`` (``"left"``, ``"right"``) or averaged.
         """
         x = np.atleast_1d(np.asarray(x, dtype=float))
         rows = np.zeros((len(x), self.n_dofs))
@@ -316,15 +318,19 @@ class Bridge:
                 np.add.at(rows, (np.arange(len(x)), self.element_dofs[e, j]), N[:, j])
             return -rows if quantity == "deflection" else rows
         if quantity == "bending_moment":
+            n_el = len(self.element_length)
             for p, xp in enumerate(x):
                 k = np.searchsorted(self.nodes, xp)
                 at_node = k < len(self.nodes) and abs(self.nodes[k] - xp) < _NODE_TOL
                 if at_node:
-                    elems = [el for el in (k - 1, k) if 0 <= el < len(self.element_length)]
+                    pick = {"left": (k - 1,), "right": (k,), "average": (k - 1, k)}[side]
+                    elems = [el for el in pick if 0 <= el < n_el] or [
+                        el for el in (k - 1, k) if 0 <= el < n_el
+                    ]
                     xis = [1.0 if el == k - 1 else 0.0 for el in elems]
                 else:
-                    el = int(self.locate(xp)[0])
-                    elems, xis = [el], [float(self.locate(xp)[1])]
+                    el, xi = self.locate(xp)
+                    elems, xis = [int(el)], [float(xi)]
                 for el, xi in zip(elems, xis, strict=True):
                     N2 = hermite_shape(xi, self.element_length[el], 2)
                     rows[p, self.element_dofs[el]] += self.element_ei[el] * N2 / len(elems)
@@ -380,11 +386,11 @@ class Bridge:
         out = self.field_rows(xs, "bending_moment") @ u
         return float(out[0]) if np.ndim(x) == 0 else out
 
-    def influence_vectors(self, x, quantity: str = "deflection") -> np.ndarray:
+    def influence_vectors(self, x, quantity: str = "deflection", side: str = "average"):
         """Full-DOF vectors V (n_dofs, len(x)): quantity at x[j] under a unit downward load at
         position p is ``field_rows(p, 'displacement') @ V[:, j]`` (Maxwell-Betti reciprocity)."""
         xs = self._check_positions("x", x)
-        rows = self.field_rows(xs, quantity)  # quantity = rows @ u
+        rows = self.field_rows(xs, quantity, side)  # quantity = rows @ u
         # quantity under unit downward load at p: rows @ K^-1 (-N(p)) = N(p) . K^-1 (-rows^T)
         v = np.zeros((self.n_dofs, len(xs)))
         v[self.free_dofs] = scipy.linalg.cho_solve(self._chol, -rows[:, self.free_dofs].T)
@@ -392,10 +398,22 @@ class Bridge:
 
     def influence_line(self, x, positions, quantity: str = "deflection") -> np.ndarray:
         """Static influence line: quantity at x (m) for a unit downward load (1 N) at each of
-        ``positions`` (m on the deck). Deflection m/N (downward), bending moment N m/N."""
-        v = self.influence_vectors([x] if np.ndim(x) == 0 else x, quantity)
+        ``positions`` (m on the deck). Deflection m/N (downward), bending moment N m/N.
+
+        Exact for Hermite elements (consistent loads give exact nodal values); a bending
+        moment at a node is read from the element that does not carry the load.
+        """
+        xs = np.atleast_1d(np.asarray(x, dtype=float))
         pos = self._check_positions("positions", positions)
-        out = self.field_rows(pos, "displacement") @ v
+        N = self.field_rows(pos, "displacement")
+        if quantity != "bending_moment":
+            out = N @ self.influence_vectors(xs, quantity)
+        else:
+            left = N @ self.influence_vectors(xs, quantity, "left")
+            right = N @ self.influence_vectors(xs, quantity, "right")
+            avg = N @ self.influence_vectors(xs, quantity, "average")
+            d = pos[:, None] - xs[None, :]
+            out = np.where(d < -_NODE_TOL, right, np.where(d > _NODE_TOL, left, avg))
         return out[:, 0] if np.ndim(x) == 0 else out
 
     def __repr__(self) -> str:

@@ -11,12 +11,19 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from vbi_env.core.model import CoupledModel, StepCoefficients
 
-__all__ = ["NonFiniteStateError", "newmark_chunk", "rk_merson_chunk"]
+__all__ = [
+    "ChunkStates",
+    "NonFiniteStateError",
+    "newmark_chunk",
+    "outputs_from_states",
+    "rk_merson_chunk",
+]
 
 
 class NonFiniteStateError(FloatingPointError):
@@ -57,93 +64,253 @@ def _unilateral_fix(
     return T
 
 
+@dataclass
+class ChunkStates:
+    """What an integrator returns for steps 1..m of a chunk.
+
+    ``s_last`` (B, S) final states and ``w_last`` (B, S) the predictor that continues from
+    them (w_{m-1}, see :func:`newmark_chunk`); ``T`` (m, B, n) dynamic tyre forces; ``Y_max``
+    (B, c) max |outputs| over the chunk and ``Y`` (m, B, c) the outputs (deflection | bending
+    moment at the monitors | body accelerations, ``CoupledModel.output_columns``) when kept;
+    ``s`` (m, B, S) the states when kept.
+    """
+
+    s_last: np.ndarray
+    w_last: np.ndarray | None
+    T: np.ndarray
+    Y_max: np.ndarray
+    Y: np.ndarray | None = None
+    s: np.ndarray | None = None
+
+
 def newmark_chunk(
     model: CoupledModel,
     coef: StepCoefficients,
     e: np.ndarray,
-    s0: np.ndarray,
+    w_prev: np.ndarray,
     T0: np.ndarray,
     *,
     unilateral: bool = False,
-    events: Callable[[int, np.ndarray, np.ndarray], np.ndarray | None] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Advance states s0 (B, S) with contact forces T0 (B, n) by m steps.
+    events=None,
+    keep_outputs: bool = False,
+    keep_states: bool = False,
+) -> ChunkStates:
+    """Advance a batch by the m steps of ``coef`` (steps 0..m; step 0 is the current one).
 
-    ``coef`` holds steps 0..m (step 0 is the current one), ``e`` (B, m+1, n) the road forcing.
-    ``events(j, s, T)`` may modify states in place at step j and return the crossings whose
-    forces must be recomputed (logic-control entries). Returns (s, T) histories of steps 1..m,
-    shapes (m, B, S) and (m, B, n).
+    The recursion runs on the predictor w_j = Phi s_j + G_j T_j + g_j (model docstring):
+    T_j = LE_j w_{j-1} + le_j and s_j = w_{j-1} + G_j T_j. A chunk starts from the carried
+    (w_{-1}, T_0) with s_0 = w_{-1} + G_0 T_0, so results do not depend on how a run is cut
+    into chunks. ``e`` (B, m+1, n): road forcing. ``events``: logic-control entries, an object
+    with ``steps`` (set of j) and ``__call__(j, s, T)`` that edits states s (B, S) in place and
+    returns the crossings it changed. The monitored outputs are formed in the same pass.
+    """
+    shared = coef.LE.shape[0] == 1
+    RT, const = model.output_terms(coef)  # (Bk, m+1, n, c), (Bk, m+1, c)
+    if shared and model.dense_phi:
+        return _newmark_shared(
+            model,
+            coef,
+            e,
+            w_prev,
+            T0,
+            RT[0],
+            const[0],
+            unilateral,
+            events,
+            keep_outputs,
+            keep_states,
+        )
+    return _newmark_general(
+        model, coef, e, w_prev, T0, RT, const, unilateral, events, keep_outputs, keep_states
+    )
+
+
+def _newmark_shared(
+    model, coef, e, w_prev, T0, RT, const, unilateral, events, keep_outputs, keep_states
+) -> ChunkStates:
+    """One kinematic history for the whole batch: every step is one dense product
+
+        [w_j ; Y_j] = A_j [w_{j-1} ; T_j ; 1],   A_j = [[Phi, (Phi+I) G_j, g_j],
+                                                        [R^T, R^T G_j + RT_j^T, const_j]]
+
+    on (S+n+1, B) column-major batch arrays, after T_j = LE_j w_{j-1} + le_j.
     """
     m = coef.g.shape[1]
-    B, S = s0.shape
+    B, S = w_prev.shape
+    n = model.n_axles
+    c = RT.shape[-1]
+    G = coef.G[0]  # (m+1, S, n)
+    Rt = model.output_state.T  # (c, S)
+    A = np.empty((m + 1, S + c, S + n + 1))
+    A[:, :S, :S] = model.Phi
+    A[:, :S, S : S + n] = np.matmul(model.Phi + np.eye(S), G)
+    A[:m, :S, -1] = coef.g[0]
+    A[m, :S, -1] = 0.0
+    A[:, S:, :S] = Rt
+    A[:, S:, S : S + n] = np.matmul(Rt, G) + RT.transpose(0, 2, 1)
+    A[:, S:, -1] = const
+    LE = coef.LE[0]  # (m+1, n, S)
+    le = np.matmul(coef.inv[0], e.transpose(1, 2, 0))  # (m+1, n, B)
+    W = model.static_loads
+    X = np.empty((S + n + 1, B))
+    X[:S] = w_prev.T
+    X[S : S + n] = T0.T
+    X[-1] = 1.0
+    out = np.empty((S + c, B))
+    T_hist = np.empty((m, n, B))
+    Y_hist = np.empty((m, c, B)) if keep_outputs else None
+    w_hist = np.empty((m, S, B)) if keep_states else None
+    y_abs = np.empty((c, B))
+    y_max = np.zeros((c, B))
+    wX, TX = X[:S], X[S : S + n]
+    ev_steps = events.steps if events is not None else ()
+    np.matmul(A[0], X, out=out)  # w_0
+    for j in range(1, m + 1):
+        wX[:] = out[:S]
+        if keep_states:
+            w_hist[j - 1] = wX
+        np.matmul(LE[j], wX, out=TX)
+        TX += le[j]
+        if unilateral and np.any(W[:, None] < TX):
+            TX[:] = _unilateral_fix(
+                TX.T.copy(), wX.T.copy(), coef.E[:, j], coef.G[:, j], e[:, j], W
+            ).T
+        if j in ev_steps:
+            s_full = (wX + G[j] @ TX).T.copy()
+            T_full = TX.T.copy()
+            hit = events(j, s_full, T_full)
+            if hit is not None and len(hit):
+                T_new = s_full[hit] @ coef.E[0, j].T + e[hit, j]
+                TX[:, hit] = T_new.T
+                wX[:, hit] = (s_full[hit] - T_new @ G[j].T).T
+        np.matmul(A[j], X, out=out)
+        T_hist[j - 1] = TX
+        Y = out[S:]
+        if keep_outputs:
+            Y_hist[j - 1] = Y
+        np.abs(Y, out=y_abs)
+        np.maximum(y_max, y_abs, out=y_max)
+    w_last = wX.T.copy()
+    T_last = TX.T
+    s_last = w_last + T_last @ G[m].T
+    T_out = T_hist.transpose(0, 2, 1)
+    s_hist = None
+    if keep_states:
+        s_hist = w_hist.transpose(0, 2, 1) + np.matmul(T_out, G[1:].transpose(0, 2, 1))
+    return ChunkStates(
+        s_last=s_last,
+        w_last=w_last,
+        T=np.ascontiguousarray(T_out),
+        Y_max=y_max.T.copy(),
+        Y=None if Y_hist is None else np.ascontiguousarray(Y_hist.transpose(0, 2, 1)),
+        s=s_hist,
+    )
+
+
+def _newmark_general(
+    model, coef, e, w_prev, T0, RT, const, unilateral, events, keep_outputs, keep_states
+) -> ChunkStates:
+    """Per-crossing kinematics (or a structured Phi): batched small products per step."""
+    m = coef.g.shape[1]
+    B, S = w_prev.shape
     n = model.n_axles
     shared = coef.LE.shape[0] == 1
-    e_t = e.transpose(1, 0, 2)  # (m+1, B, n) view
     if shared:
-        le_t = np.matmul(e_t, coef.inv[0].transpose(0, 2, 1))  # (m+1, B, n)
+        le_t = np.matmul(e.transpose(1, 0, 2), coef.inv[0].transpose(0, 2, 1))  # (m+1, B, n)
     else:
         le_t = np.einsum("bjik,bjk->jbi", coef.inv, e)
+    c = RT.shape[-1]
     W = model.static_loads
-    s_hist = np.empty((m, B, S))
-    T_hist = np.empty((m, B, n))
-    GT = np.empty((B, S))
-    phi = model.apply_phi
-    dense = model.dense_phi
-    PhiT = model.PhiT
-    w = np.empty((B, S))
+    # per step j: [G_j^T | RT_j] maps T to (state increment | output part), and
+    # [g_j | const_j] holds the known terms (g_m is unused: no step beyond the chunk)
+    GR = np.concatenate([np.swapaxes(coef.G, -1, -2), RT], axis=-1)  # (Bk, m+1, n, S+c)
+    gc = np.zeros((*coef.g.shape[:1], m + 1, S + c))
+    gc[:, :m, :S] = coef.g
+    gc[..., S:] = const
     if shared:
         LEt = np.ascontiguousarray(coef.LE[0].transpose(0, 2, 1))  # (m+1, S, n)
-        Gt = np.ascontiguousarray(coef.G[0].transpose(0, 2, 1))  # (m+1, n, S)
-        g = coef.g[0]
-        w[:] = phi(s0) + T0 @ Gt[0] + g[0]
-        for j in range(1, m + 1):
-            T = T_hist[j - 1]
-            np.matmul(w, LEt[j], out=T)
-            T += le_t[j]
-            if unilateral:
-                T[:] = _unilateral_fix(T, w, coef.E[:, j], coef.G[:, j], e[:, j], W)
-            np.matmul(T, Gt[j], out=GT)
-            s = s_hist[j - 1]
-            np.add(w, GT, out=s)
-            if events is not None:
-                hit = events(j, s, T)
-                if hit is not None and len(hit):
-                    T[hit] = s[hit] @ coef.E[0, j].T + e[hit, j]
-                    GT[hit] = T[hit] @ Gt[j]
-            if j < m:
-                if dense:
-                    np.matmul(s, PhiT, out=w)
-                else:
-                    w[:] = phi(s)
-                w += GT
-                w += g[j]
+        GR, gc = np.ascontiguousarray(GR[0]), gc[0]
     else:
         LE = np.ascontiguousarray(coef.LE.transpose(1, 0, 2, 3))  # (m+1, B, n, S)
-        Gm = np.ascontiguousarray(coef.G.transpose(1, 0, 2, 3))  # (m+1, B, S, n)
-        g = np.ascontiguousarray(coef.g.transpose(1, 0, 2))  # (m, B, S)
-        w[:] = phi(s0) + np.matmul(Gm[0], T0[..., None])[..., 0] + g[0]
-        for j in range(1, m + 1):
-            T = T_hist[j - 1]
+        GR = np.ascontiguousarray(GR.transpose(1, 0, 2, 3))  # (m+1, B, n, S+c)
+        gc = np.ascontiguousarray(gc.transpose(1, 0, 2))  # (m+1, B, S+c)
+    T_hist = np.empty((m, B, n))
+    Y_hist = np.empty((m, B, c)) if keep_outputs else None
+    s_hist = np.empty((m, B, S)) if keep_states else None
+    s_buf = np.empty((B, S))
+    y_abs = np.empty((B, c))
+    y_max = np.zeros((B, c))
+    big = np.empty((B, S + c))
+    TG = np.empty((B, S + c))
+    dense = model.dense_phi
+    PhiR = model.phi_and_outputs if dense else None
+    ev_steps = events.steps if events is not None else ()
+
+    def propagate(s, j):
+        """big = [Phi s | s R] + [G T | T RT]_j + [g | const]_j; returns (w, Y) views."""
+        if dense:
+            np.matmul(s, PhiR, out=big)
+        else:
+            big[:, :S] = model.apply_phi(s)
+            np.matmul(s, model.output_state, out=big[:, S:])
+        np.add(big, TG, out=big)
+        np.add(big, gc[j], out=big)
+        return big[:, :S], big[:, S:]
+
+    def force_terms(T, j):
+        if shared:
+            np.matmul(T, GR[j], out=TG)
+        else:
+            np.matmul(T[:, None, :], GR[j], out=TG[:, None, :])
+
+    # step 0: s_0 = w_{-1} + G_0 T_0, then w_0
+    force_terms(T0, 0)
+    np.add(w_prev, TG[:, :S], out=s_buf)
+    w, _ = propagate(s_buf, 0)
+    w_last = w_prev
+    for j in range(1, m + 1):
+        if j == m:
+            w_last = w.copy()
+        T = T_hist[j - 1]
+        if shared:
+            np.matmul(w, LEt[j], out=T)
+        else:
             np.matmul(LE[j], w[..., None], out=T[..., None])
-            T += le_t[j]
-            if unilateral:
-                T[:] = _unilateral_fix(T, w, coef.E[:, j], coef.G[:, j], e[:, j], W)
-            np.matmul(Gm[j], T[..., None], out=GT[..., None])
-            s = s_hist[j - 1]
-            np.add(w, GT, out=s)
-            if events is not None:
-                hit = events(j, s, T)
-                if hit is not None and len(hit):
-                    T[hit] = np.einsum("bns,bs->bn", coef.E[hit, j], s[hit]) + e[hit, j]
-                    GT[hit] = np.matmul(Gm[j, hit], T[hit][..., None])[..., 0]
-            if j < m:
-                if dense:
-                    np.matmul(s, PhiT, out=w)
-                else:
-                    w[:] = phi(s)
-                w += GT
-                w += g[j]
-    return s_hist, T_hist
+        T += le_t[j]
+        if unilateral and np.any(T > W):
+            T[:] = _unilateral_fix(T, w, coef.E[:, j], coef.G[:, j], e[:, j], W)
+        force_terms(T, j)
+        s = s_hist[j - 1] if keep_states else s_buf
+        np.add(w, TG[:, :S], out=s)
+        if j in ev_steps:
+            hit = events(j, s, T)
+            if hit is not None and len(hit):
+                Ej = coef.E[0, j] if shared else coef.E[hit, j]
+                T[hit] = np.einsum("...ns,bs->bn", Ej, s[hit]) + e[hit, j]
+                force_terms(T, j)
+                if j == m:
+                    Gj = coef.G[0, j] if shared else coef.G[hit, j]
+                    w_last[hit] = s[hit] - np.einsum("...sn,bn->bs", Gj, T[hit])
+        w, Y = propagate(s, j)
+        if keep_outputs:
+            Y_hist[j - 1] = Y
+        np.abs(Y, out=y_abs)
+        np.maximum(y_max, y_abs, out=y_max)
+    s_last = (s_hist[-1] if keep_states else s_buf).copy()
+    return ChunkStates(s_last=s_last, w_last=w_last, T=T_hist, Y_max=y_max, Y=Y_hist, s=s_hist)
+
+
+def outputs_from_states(
+    model: CoupledModel, coef: StepCoefficients, s_hist: np.ndarray, T_hist: np.ndarray
+) -> np.ndarray:
+    """Monitored outputs Y (m, B, c) of state and force histories of steps 1..m."""
+    RT, const = model.output_terms(coef)
+    Y = s_hist @ model.output_state
+    if RT.shape[0] == 1:
+        Y += np.einsum("jbn,jnc->jbc", T_hist, RT[0, 1:]) + const[0, 1:, None, :]
+    else:
+        Y += np.einsum("jbn,bjnc->jbc", T_hist, RT[:, 1:]) + np.swapaxes(const[:, 1:], 0, 1)
+    return Y
 
 
 # ------------------------------------------------------------------------------------------

@@ -275,6 +275,28 @@ class CoupledModel:
         self.output_state = R
         self.output_force = RT
         self.output_known = Rf
+        #: column layout of the output vector Y
+        self.output_columns = {
+            "deflection": slice(0, nm),
+            "bending_moment": slice(nm, 2 * nm),
+            "body_acceleration": slice(2 * nm, 2 * nm + n),
+        }
+        if self.dense_phi:
+            self.phi_and_outputs = np.ascontiguousarray(np.concatenate([self.PhiT, R], axis=1))
+
+    def output_terms(self, coef: StepCoefficients) -> tuple[np.ndarray, np.ndarray]:
+        """Per-step force map RT (Bk, m+1, n, c) and constant (Bk, m+1, c) of the outputs:
+        Y_j = s_j @ output_state + T_j @ RT_j + const_j (static correction, known forces)."""
+        nm = self.n_monitor
+        lead = coef.fv_known.shape[:-1]
+        RT = np.array(np.broadcast_to(self.output_force, (*lead, *self.output_force.shape)))
+        const = coef.fv_known @ self.output_known
+        if coef.residual is not None:
+            W = self.static_loads
+            const[..., : 2 * nm] += np.einsum("...nc,n->...c", coef.residual, W)
+            if self.interaction:
+                RT[..., : 2 * nm] -= coef.residual
+        return RT, const
 
     # ------------------------------------------------------------------ per-step coefficients
     def apply_phi(self, s: np.ndarray) -> np.ndarray:

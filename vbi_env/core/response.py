@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vbi_env.core.integrators import ChunkStates
 from vbi_env.core.model import CoupledModel, StepCoefficients
 
 __all__ = ["RECORDABLE", "ChunkResponse", "RunningMaxima", "chunk_response"]
@@ -118,50 +119,51 @@ def vehicle_accelerations(
 def chunk_response(
     model: CoupledModel,
     coef: StepCoefficients,
-    s_hist: np.ndarray,
-    T_hist: np.ndarray,
+    states: ChunkStates,
     running: RunningMaxima,
     record: frozenset[str] = frozenset(),
 ) -> ChunkResponse:
     """Update ``running`` with steps 1..m of a chunk and return the requested histories."""
-    K, nm, _n = model.n_modes, model.n_monitor, model.n_axles
-    m, B, S = s_hist.shape
-    # one BLAS pass for deflections, moments and body accelerations at every step
-    Y = (s_hist.reshape(m * B, S) @ model.output_state).reshape(m, B, -1)
-    Y += T_hist @ model.output_force
-    if coef.residual is not None:
-        loads = model.deck_loads(T_hist)  # (m, B, n)
-        if coef.residual.shape[0] == 1:
-            Y[..., : 2 * nm] += np.matmul(loads, coef.residual[0, 1:])
-        else:
-            Y[..., : 2 * nm] += np.einsum("bjnc,jbn->jbc", coef.residual[:, 1:], loads)
-    fv_known = np.swapaxes(coef.fv_known[:, 1:], 0, 1)  # (m, Bk, nv)
-    if np.any(fv_known):
-        Y += fv_known @ model.output_known
-    absY = np.abs(Y).max(axis=0)  # (B, 2 nm + n)
-    np.maximum(running.dynamic_deflection, absY[:, :nm], out=running.dynamic_deflection)
-    np.maximum(running.dynamic_moment, absY[:, nm : 2 * nm], out=running.dynamic_moment)
-    np.maximum(running.max_body_acceleration, absY[:, 2 * nm :], out=running.max_body_acceleration)
+    K, nm = model.n_modes, model.n_monitor
+    cols = model.output_columns
+    T_hist = states.T
+    m, B, _ = T_hist.shape
+    ymax = states.Y_max
+    np.maximum(
+        running.dynamic_deflection, ymax[:, cols["deflection"]], out=running.dynamic_deflection
+    )
+    np.maximum(running.dynamic_moment, ymax[:, cols["bending_moment"]], out=running.dynamic_moment)
+    np.maximum(
+        running.max_body_acceleration,
+        ymax[:, cols["body_acceleration"]],
+        out=running.max_body_acceleration,
+    )
     st_def = np.abs(coef.static_deflection[:, 1:]).max(axis=1)  # (Bk, nm)
     st_mom = np.abs(coef.static_moment[:, 1:]).max(axis=1)
     np.maximum(running.static_deflection, st_def, out=running.static_deflection)
     np.maximum(running.static_moment, st_mom, out=running.static_moment)
     W = model.static_loads
-    np.minimum(running.min_contact_force, W - T_hist.max(axis=0), out=running.min_contact_force)
+    min_contact = W - T_hist.max(axis=0)
+    np.minimum(running.min_contact_force, min_contact, out=running.min_contact_force)
 
-    out = ChunkResponse()
+    out = ChunkResponse(
+        max_deflection=ymax[:, cols["deflection"]].copy(),
+        max_body_acceleration=ymax[:, cols["body_acceleration"]].copy(),
+        min_contact_force=min_contact,
+    )
     if not record:
         return out
+    Y, s_hist = states.Y, states.s
     if "deflection" in record:
-        out.deflection = Y[..., :nm].copy()
+        out.deflection = Y[..., cols["deflection"]].copy()
     if "bending_moment" in record:
-        out.bending_moment = Y[..., nm : 2 * nm].copy()
+        out.bending_moment = Y[..., cols["bending_moment"]].copy()
     if "velocity" in record:
         out.velocity = s_hist[..., K : 2 * K] @ model.velocity_rows.T
     if "acceleration" in record:
         q, qd = s_hist[..., :K], s_hist[..., K : 2 * K]
         phi = np.swapaxes(coef.phi[:, 1:], 0, 1)  # (m, Bk, n, K)
-        loads = (T_hist - W) if model.interaction else np.broadcast_to(-W, T_hist.shape)
+        loads = -model.deck_loads(T_hist)
         fb = np.einsum("mbnk,mbn->mbk", np.broadcast_to(phi, (*T_hist.shape, K)), loads)
         qdd = -(model.omega**2) * q - 2 * model.zeta * model.omega * qd + fb
         out.acceleration = qdd @ model.deflection_rows.T
@@ -174,7 +176,11 @@ def chunk_response(
         nv = model.nv
         out.vehicle_displacement = s_hist[..., 2 * K : 2 * K + nv].copy()
         out.vehicle_velocity = s_hist[..., 2 * K + nv :].copy()
-        out.body_acceleration = Y[..., 2 * nm :].copy()
+        out.body_acceleration = Y[..., cols["body_acceleration"]].copy()
     if "position" in record:
         out.position = np.broadcast_to(np.swapaxes(coef.positions[:, 1:, 0], 0, 1), (m, B)).copy()
     return out
+
+
+#: records that need the state history (the others come from the output pass)
+STATE_RECORDS = frozenset({"velocity", "acceleration", "vehicle"})

@@ -251,28 +251,13 @@ class RoadTable:
         new.smooth = all(p.smooth for p in new.profiles)
         return new
 
-    def evaluate(self, x: np.ndarray, per_profile: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """r (m) and r' at positions x (m).
-
-        ``per_profile=False``: x of any shape is shared by the batch; ``True``: x has shape
-        (B, ...), one row per profile. Returns two arrays of shape (B, ...).
-        """
-        x = np.asarray(x, dtype=float)
-        shared = not per_profile
-        if per_profile and (x.ndim == 0 or x.shape[0] != self.batch):
-            raise ValueError(
-                f"x.shape = {x.shape} is not allowed: per-profile positions need shape "
-                f"({self.batch}, ...)"
-            )
-        shape = (self.batch, *x.shape) if shared else x.shape
-        if self.smooth:
-            return np.zeros(shape), np.zeros(shape)
+    def _basis(self, x: np.ndarray):
+        """Grid cell index and quintic Hermite weights (values, d/dx) at positions x."""
         s = (x - self.x0) / self.spacing
         outside = (s < 0) | (s > self.n - 1)
         j = np.clip(np.floor(s).astype(np.intp), 0, self.n - 2)
         t = np.clip(s - j, 0.0, 1.0)
         h = self.spacing
-        # quintic Hermite basis on [0, 1] for values, first and second derivatives
         t2 = t * t
         t3 = t2 * t
         t4 = t3 * t
@@ -285,8 +270,7 @@ class RoadTable:
                 10 * t3 - 15 * t4 + 6 * t5,
                 h * (-4 * t3 + 7 * t4 - 3 * t5),
                 h * h * 0.5 * (t3 - 2 * t4 + t5),
-            ],
-            axis=-1,
+            ]
         )
         db = np.stack(
             [
@@ -296,26 +280,83 @@ class RoadTable:
                 (30 * t2 - 60 * t3 + 30 * t4) / h,
                 -12 * t2 + 28 * t3 - 15 * t4,
                 h * 0.5 * (3 * t2 - 8 * t3 + 5 * t4),
-            ],
-            axis=-1,
+            ]
         )
+        return j, b, db, outside
+
+    def _contract(self, j: np.ndarray, weights: np.ndarray, shared: bool) -> np.ndarray:
+        """sum_k values[node(j, k)] * weights[k]: six gathers of (B, ...) arrays."""
         flat = self.values.reshape(self.batch, -1)
-        cols = (3 * j)[..., None] + np.arange(6)
-        if shared:
-            vals = flat[:, cols]  # (B, ..., 6)
-        else:
-            rows = np.arange(self.batch).reshape((-1,) + (1,) * (x.ndim - 1) + (1,))
-            vals = flat[rows, cols]
-        r = np.einsum("...k,...k->...", vals, b)
-        dr = np.einsum("...k,...k->...", vals, db)
+        base = 3 * j
+        out = None
+        for k in range(6):
+            idx = base + k
+            if shared:
+                g = flat[:, idx]
+            else:
+                g = np.take_along_axis(flat, idx.reshape(self.batch, -1), axis=1).reshape(idx.shape)
+            term = g * weights[k]
+            out = term if out is None else out + term
+        return out
+
+    def _check(self, x, per_profile):
+        x = np.asarray(x, dtype=float)
+        if per_profile and (x.ndim == 0 or x.shape[0] != self.batch):
+            raise ValueError(
+                f"x.shape = {x.shape} is not allowed: per-profile positions need shape "
+                f"({self.batch}, ...)"
+            )
+        shape = x.shape if per_profile else (self.batch, *x.shape)
+        return x, shape
+
+    def evaluate(self, x: np.ndarray, per_profile: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """r (m) and r' at positions x (m).
+
+        ``per_profile=False``: x of any shape is shared by the batch; ``True``: x has shape
+        (B, ...), one row per profile. Returns two arrays of shape (B, ...).
+        """
+        x, shape = self._check(x, per_profile)
+        if self.smooth:
+            return np.zeros(shape), np.zeros(shape)
+        j, b, db, outside = self._basis(x)
+        r = self._contract(j, b, not per_profile)
+        dr = self._contract(j, db, not per_profile)
         if np.any(outside):
-            for i, p in enumerate(self.profiles):
-                sel = outside if shared else outside[i]
-                if np.any(sel):
-                    xs = x[sel] if shared else x[i][sel]
-                    r[i][sel] = p.elevation(xs)
-                    dr[i][sel] = p.slope(xs)
+            self._exact_outside(x, outside, per_profile, r, dr)
         return r, dr
+
+    def forcing(
+        self, x: np.ndarray, a: np.ndarray, b: np.ndarray, per_profile: bool = False
+    ) -> np.ndarray:
+        """a r(x) + b r'(x) in one pass (the solver's road forcing -k r - c v r').
+
+        ``a`` and ``b`` broadcast against x (shared by the batch). Returns shape (B, ...).
+        """
+        x, shape = self._check(x, per_profile)
+        if self.smooth:
+            return np.zeros(shape)
+        j, bas, dbas, outside = self._basis(x)
+        out = self._contract(j, a * bas + b * dbas, not per_profile)
+        if np.any(outside):
+            r = np.zeros(shape)
+            dr = np.zeros(shape)
+            self._exact_outside(x, outside, per_profile, r, dr)
+            ab = np.broadcast_to(a, x.shape)
+            bb = np.broadcast_to(b, x.shape)
+            for i in range(self.batch):
+                sel = outside if not per_profile else outside[i]
+                ai = ab[sel] if not per_profile else ab[i][sel]
+                bi = bb[sel] if not per_profile else bb[i][sel]
+                out[i][sel] = ai * r[i][sel] + bi * dr[i][sel]
+        return out
+
+    def _exact_outside(self, x, outside, per_profile, r, dr) -> None:
+        for i, p in enumerate(self.profiles):
+            sel = outside[i] if per_profile else outside
+            if np.any(sel):
+                xs = x[i][sel] if per_profile else x[sel]
+                r[i][sel] = p.elevation(xs)
+                dr[i][sel] = p.slope(xs)
 
 
 def build_road(config=None) -> RoadModel:

@@ -11,9 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi_env.core.integrators import NonFiniteStateError, newmark_chunk, rk_merson_chunk
+from vbi_env.core.integrators import (
+    ChunkStates,
+    NonFiniteStateError,
+    newmark_chunk,
+    outputs_from_states,
+    rk_merson_chunk,
+)
 from vbi_env.core.model import CoupledModel
-from vbi_env.core.response import ChunkResponse, RunningMaxima, chunk_response
+from vbi_env.core.response import STATE_RECORDS, ChunkResponse, RunningMaxima, chunk_response
 from vbi_env.core.road import RoadModel, RoadProfile, RoadTable
 
 __all__ = ["Simulator"]
@@ -46,6 +52,7 @@ class Simulator:
         self.x_max = float(x_max)
         B, S, n = self.batch, model.state_size, model.n_axles
         self.s = np.zeros((B, S))
+        self.w_prev = np.zeros((B, S))  # Newmark predictor that continues from s (integrators)
         self.T = np.zeros((B, n))
         self.step = np.zeros(B, dtype=np.int64)
         self.x_origin = np.zeros(B)
@@ -156,6 +163,7 @@ class Simulator:
         )
         e = m.road_forcing(r, dr, self.speed[idx])
         self.T[idx] = np.einsum("bns,bs->bn", coef.E[:, 0], s) + e
+        self.w_prev[idx] = s - np.einsum("bsn,bn->bs", coef.G[:, 0], self.T[idx])
         # step-0 statics count towards the maxima (zero unless an axle starts on the deck)
         self.running.static_deflection[idx] = np.abs(coef.static_deflection[:, 0])
         self.running.static_moment[idx] = np.abs(coef.static_moment[:, 0])
@@ -174,25 +182,45 @@ class Simulator:
                 raise ValueError(f"accel = {accel.tolist()!r} is not allowed: must be finite")
         x, v, t, a, shared = self._kinematics(m_steps, accel)
         coef = model.coefficients(x, v, t, a)
-        r, dr = self._road(coef.positions, shared)
-        e = model.road_forcing(r, dr, v)
+        e = self.roads.forcing(
+            coef.positions[0] if shared else coef.positions,
+            -model.contact_stiffness,
+            -model.contact_damping * v[0 if shared else slice(None), :, None],
+            per_profile=not shared,
+        )
+        r = None
+        if self.logic_control:
+            r, _ = self._road(coef.positions, shared)
+        record = frozenset(record)
         if self.integrator == "newmark":
             events = self._entry_events(coef, r, shared) if self.logic_control else None
-            s_hist, T_hist = newmark_chunk(
-                model, coef, e, self.s, self.T, unilateral=self.unilateral, events=events
+            states = newmark_chunk(
+                model,
+                coef,
+                e,
+                self.w_prev,
+                self.T,
+                unilateral=self.unilateral,
+                events=events,
+                keep_outputs=bool(record),
+                keep_states=bool(record & STATE_RECORDS),
             )
         else:
             s_hist, T_hist = self._rk_chunk(m_steps, accel, shared)
-        last = s_hist[-1]
-        if not (np.all(np.isfinite(last)) and np.all(np.isfinite(T_hist[-1]))):
+            Y = outputs_from_states(model, coef, s_hist, T_hist)
+            states = ChunkStates(s_hist[-1].copy(), None, T_hist, np.abs(Y).max(axis=0), Y, s_hist)
+        last = states.s_last
+        if not (np.all(np.isfinite(last)) and np.all(np.isfinite(states.T[-1]))):
             bad = np.flatnonzero(~np.all(np.isfinite(last), axis=1))
             raise NonFiniteStateError(
                 f"non-finite state in crossing(s) {bad.tolist()} between t = "
                 f"{self.time.min():.6g} s and t = {self.time.max() + m_steps * model.dt:.6g} s"
             )
-        resp = chunk_response(model, coef, s_hist, T_hist, self.running, frozenset(record))
-        self.s = last.copy()
-        self.T = T_hist[-1].copy()
+        resp = chunk_response(model, coef, states, self.running, record)
+        self.s = last
+        if states.w_last is not None:
+            self.w_prev = states.w_last
+        self.T = states.T[-1].copy()
         self.step += m_steps
         xe, ve = x[:, -1], v[:, -1]
         self.x = np.broadcast_to(xe, (self.batch,)).copy()
@@ -209,7 +237,7 @@ class Simulator:
         if not entered.any():
             return None
         model = self.model
-        steps = set(np.flatnonzero(entered.any(axis=(0, 2))) + 1)
+        steps = set((np.flatnonzero(entered.any(axis=(0, 2))) + 1).tolist())
 
         def events(j, s, T):
             if j not in steps:
@@ -225,6 +253,7 @@ class Simulator:
                 hit.update(rows.tolist())
             return np.array(sorted(hit), dtype=np.intp)
 
+        events.steps = steps
         return events
 
     def _rk_chunk(self, m_steps: int, accel, shared: bool):

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# One-command set-up and run for vbi_env.
+#   bash scripts/run.sh study   # install (if needed) and run the impact-factor study, quick preset
+#   bash scripts/run.sh test    # install (if needed) and run the test suite
+# Uses the active virtual environment, or creates ./.venv. torch is installed first with the
+# pinned CPU build (pip install torch==2.13.0) so that stable-baselines3 does not pull a CUDA one.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+job="${1:-study}"
+shift || true
+if [ -z "${VIRTUAL_ENV:-}" ]; then
+  if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+  fi
+  # shellcheck disable=SC1091
+  . .venv/bin/activate
+fi
+if ! python -c "import vbi_env, torch, stable_baselines3, dask.distributed, pytest" >/dev/null 2>&1; then
+  python -m pip install --quiet --upgrade pip
+  python -m pip install --quiet "torch==2.13.0"
+  python -m pip install --quiet -e ".[all]"
+fi
+case "$job" in
+  study) exec vbi-study --preset paper-table3 --quick --out results/quick "$@" ;;
+  test) exec python -m pytest -q "$@" ;;
+  *) echo "usage: bash scripts/run.sh [study|test] [extra args]" >&2; exit 2 ;;
+esac

@@ -1,0 +1,108 @@
+"""The batched modal solver against an independent dense solver, batching and chunking."""
+
+import numpy as np
+import pytest
+
+import vbi_env
+from vbi_env.core import build_bridge, build_road, build_vehicle
+from vbi_env.core.reference import reference_crossing
+
+SMALL = {
+    "spans": [20.0],
+    "youngs_modulus": 3.0e10,
+    "density": 2500.0,
+    "area": 1.0,
+    "second_moment": 0.5,
+    "element_length": 1.0,
+    "damping": {"ratio": 0.02, "modes": [1, 2]},
+}
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_full_model_equals_dense_reference(interaction):
+    bridge, vehicle = build_bridge(SMALL), build_vehicle("foton-dumper")
+    road = build_road({"class": "C", "harmonics": 200})
+    profile = road.sample(np.random.default_rng(5))
+    mon = [10.0, 5.0]
+    ref = reference_crossing(
+        bridge,
+        vehicle,
+        profile,
+        15.0,
+        dt=1e-3,
+        monitor=mon,
+        interaction=interaction,
+        approach_length=2.0,
+    )
+    res = vbi_env.simulate(
+        SMALL,
+        "foton-dumper",
+        road.config,
+        15.0,
+        profiles=[profile],
+        monitor=mon,
+        modes=None,
+        approach_length=2.0,
+        interaction=interaction,
+        record=("deflection", "contact_force", "static_deflection"),
+    )
+    assert res.deflection.shape[1] == len(ref.time)
+    # agreement to rounding and the road table's interpolation (~1e-8)
+    scale = np.abs(ref.deflection).max()
+    assert np.abs(res.deflection[0] - ref.deflection).max() < 1e-7 * scale
+    cf = np.abs(ref.contact_force).max()
+    assert np.abs(res.contact_force[0] - ref.contact_force).max() < 1e-6 * cf
+    np.testing.assert_allclose(res.static_deflection[0], ref.static_deflection, atol=1e-12)
+    assert res.daf[0] == pytest.approx(ref.daf, rel=1e-7)
+
+
+def test_batch_equals_one_at_a_time():
+    seeds = [3, 11, 12, 40]
+    batch = vbi_env.simulate(road="C", seeds=seeds, record=("deflection", "contact_force"))
+    for i, s in enumerate(seeds):
+        one = vbi_env.simulate(road="C", seeds=s, record=("deflection", "contact_force"))
+        assert one.daf[0] == pytest.approx(batch.daf[i], rel=1e-10)
+        np.testing.assert_allclose(
+            one.deflection[0],
+            batch.deflection[i],
+            rtol=0,
+            atol=1e-10 * np.abs(one.deflection).max(),
+        )
+        cf = np.abs(one.contact_force).max()
+        np.testing.assert_allclose(
+            one.contact_force[0], batch.contact_force[i], rtol=0, atol=1e-10 * cf
+        )
+
+
+def test_results_do_not_depend_on_chunking():
+    a = vbi_env.simulate(road="C", seeds=[0, 1], record=("deflection",), chunk_steps=256)
+    for c in (1, 37, 5000):
+        b = vbi_env.simulate(road="C", seeds=[0, 1], record=("deflection",), chunk_steps=c)
+        assert np.array_equal(a.daf, b.daf)
+        assert np.array_equal(a.deflection, b.deflection)
+
+
+@pytest.mark.parametrize("road", [None, "C"])
+def test_default_modal_reduction_matches_full_model(road):
+    seeds = [0, 1, 2]
+    full = vbi_env.simulate(road=road, seeds=seeds, modes=None, record=())
+    red = vbi_env.simulate(road=road, seeds=seeds, record=())
+    assert red.model_info["modes"] < full.model_info["modes"]
+    np.testing.assert_allclose(red.daf, full.daf, rtol=5e-3)
+    # measured: below 1e-4 with the static correction
+    np.testing.assert_allclose(red.daf, full.daf, rtol=5e-4)
+    np.testing.assert_allclose(red.daf_moment[:, 0], full.daf_moment[:, 0], rtol=5e-3)
+
+
+def test_static_correction_recovers_truncated_modes():
+    case = {
+        "bridge": "yang-yau-1997",
+        "vehicle": "yang-yau-sprung-mass",
+        "speed": 27.0,
+        "record": (),
+    }
+    full = vbi_env.simulate(**case, modes=None).max_dynamic_deflection[0, 0]
+    one = vbi_env.simulate(**case, modes=1).max_dynamic_deflection[0, 0]
+    raw = vbi_env.simulate(**case, modes=1, static_correction=False).max_dynamic_deflection[0, 0]
+    assert abs(one / full - 1) < 1e-3
+    assert abs(raw / full - 1) > 3 * abs(one / full - 1)
