@@ -792,13 +792,15 @@ class SolverConfig:
 @dataclass(frozen=True)
 class ScenarioConfig:
     """One crossing: ``speed`` (m/s), ``approach_length`` (m of road before the bridge for the
-    front axle), ``tail_time`` (s of free vibration after the last axle leaves), ``monitor``
-    (x positions on the deck, m; ``None`` = default points; the first is the primary point).
+    front axle), ``tail_time`` (s of free vibration after the last axle leaves), ``direction``
+    (+1 towards increasing deck x, -1 the reverse), ``monitor`` (x positions on the deck, m;
+    ``None`` = default points; the first is the primary point).
     """
 
     speed: float = 10.0
     approach_length: float = 0.0
     tail_time: float = 0.0
+    direction: int = 1
     monitor: tuple[float, ...] | None = None
 
     @classmethod
@@ -820,5 +822,6 @@ class ScenarioConfig:
             speed=check_positive(f"{path}.speed", d["speed"], "m/s"),
             approach_length=check_nonnegative(f"{path}.approach_length", d["approach_length"], "m"),
             tail_time=check_nonnegative(f"{path}.tail_time", d["tail_time"], "s"),
+            direction=check_choice(f"{path}.direction", d["direction"], (1, -1)),
             monitor=mon,
         )

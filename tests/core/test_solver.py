@@ -106,3 +106,23 @@ def test_static_correction_recovers_truncated_modes():
     raw = vbi_env.simulate(**case, modes=1, static_correction=False).max_dynamic_deflection[0, 0]
     assert abs(one / full - 1) < 1e-3
     assert abs(raw / full - 1) > 3 * abs(one / full - 1)
+
+
+def test_reverse_crossing_equals_forward_crossing_of_mirrored_bridge():
+    sec = {"youngs_modulus": 3e10, "density": 2500.0, "area": 1.0, "second_moment": 0.6}
+    bridge = {"spans": [20.0, 30.0], **sec, "element_length": 0.5, "damping": {"ratio": 0.02}}
+    mirror = {
+        "segments": [{"length": 30.0, **sec}, {"length": 20.0, **sec}],
+        "supports": [0.0, 30.0, 50.0],
+        "element_length": 0.5,
+        "damping": {"ratio": 0.02},
+    }
+    rec = ("deflection", "bending_moment", "contact_force")
+    fwd = vbi_env.simulate(mirror, road="C", seeds=[1], monitor=[15.0, 40.0], record=rec)
+    rev = vbi_env.simulate(
+        bridge, road="C", seeds=[1], monitor=[35.0, 10.0], direction=-1, record=rec
+    )
+    for name in rec:
+        a, b = getattr(fwd, name), getattr(rev, name)
+        assert np.abs(a - b).max() < 1e-7 * np.abs(a).max(), name
+    assert rev.daf[0] == pytest.approx(fwd.daf[0], rel=1e-7)

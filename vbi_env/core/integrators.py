@@ -319,15 +319,16 @@ def outputs_from_states(
 
 
 def _first_order_rhs(
-    model: CoupledModel, s: np.ndarray, kin, road
+    model: CoupledModel, s: np.ndarray, kin, road, direction: int = 1
 ) -> tuple[np.ndarray, np.ndarray]:
     """ds/dt and T for states s (B, S) at one instant; ``kin`` = (x, v, t, a) arrays (Bk,)."""
     x, v, t, a = kin
     K, nv = model.n_modes, model.nv
     veh = model.vehicle
-    X = x[:, None] - veh.axle_offsets  # (Bk, n)
-    phi, dphi, _, _ = model.shapes_at(X)
-    r, dr = road(X)
+    P = x[:, None] - veh.axle_offsets  # (Bk, n) path coordinates
+    phi, dphi, _, _ = model.shapes_at(model.deck_position(P, direction))
+    dphi = dphi * direction
+    r, dr = road(P)
     q, qd = s[:, :K], s[:, K : 2 * K]
     z, zd = s[:, 2 * K : 2 * K + nv], s[:, 2 * K + nv :]
     vv = v[:, None]
@@ -364,6 +365,7 @@ def rk_merson_chunk(
     m: int,
     *,
     h0: float | None = None,
+    direction: int = 1,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Integrate m output steps of length dt with adaptive Runge-Kutta-Merson sub-steps.
 
@@ -386,7 +388,7 @@ def rk_merson_chunk(
             h = min(h, t_end - tau)
 
             def f(dtau, y, t0=tau):
-                return _first_order_rhs(model, y, kinematics(t0 + dtau), road)[0]
+                return _first_order_rhs(model, y, kinematics(t0 + dtau), road, direction)[0]
 
             k1 = h * f(0.0, s)
             k2 = h * f(h / 3, s + k1 / 3)
@@ -406,6 +408,6 @@ def rk_merson_chunk(
             else:
                 h = h * max(0.2, 0.9 * ratio ** (-0.2))
         s_hist[j - 1] = s
-        _, T = _first_order_rhs(model, s, kinematics(t_end), road)
+        _, T = _first_order_rhs(model, s, kinematics(t_end), road, direction)
         T_hist[j - 1] = T
     return s_hist, T_hist, h

@@ -104,7 +104,7 @@ class StepCoefficients:
     static_deflection: np.ndarray  # (Bk, m+1, n_mon) influence-line static deflection
     static_moment: np.ndarray  # (Bk, m+1, n_mon)
     residual: np.ndarray | None  # (Bk, m+1, n, 2 n_mon) dropped modes' static ILs, or None
-    positions: np.ndarray  # (Bk, m+1, n) axle positions
+    positions: np.ndarray  # (Bk, m+1, n) axle path positions (road coordinate)
     on_deck: np.ndarray  # (Bk, m+1, n)
 
 
@@ -331,15 +331,24 @@ class CoupledModel:
         mask = on[..., None]
         return allv[..., :K] * mask, dphi * mask, allv[..., K:] * mask, on
 
-    def coefficients(self, x_front, speed, time, accel) -> StepCoefficients:
+    def deck_position(self, path: np.ndarray, direction: int = 1) -> np.ndarray:
+        """Deck coordinate (m from the deck start) of a path coordinate (m travelled from the
+        entrance the vehicle drives towards): x = p forwards, x = L - p in reverse."""
+        return path if direction == 1 else self.bridge.length - path
+
+    def coefficients(self, x_front, speed, time, accel, direction: int = 1) -> StepCoefficients:
         """Coefficients for steps j = 0..m from kinematics arrays of shape (Bk, m+1).
 
-        ``x_front`` front-axle position (m), ``speed`` (m/s), ``time`` (s), ``accel``
-        (m/s^2, for the braking load transfer; held over each step interval).
+        ``x_front`` front-axle path position (m, 0 at the bridge entrance it drives towards),
+        ``speed`` (m/s), ``time`` (s), ``accel`` (m/s^2, for the braking load transfer; held
+        over each step interval), ``direction`` +1 (towards increasing deck x) or -1.
         """
         K, n, nv, S = self.n_modes, self.n_axles, self.nv, self.state_size
-        X = x_front[..., None] - self.vehicle.axle_offsets  # (Bk, m1, n)
+        P = x_front[..., None] - self.vehicle.axle_offsets  # (Bk, m1, n) path coordinates
+        X = self.deck_position(P, direction)
         phi, dphi, il, on = self.shapes_at(X)
+        if direction != 1:
+            dphi = -dphi  # d/dt w(x(t)) = w' dx/dt with dx/dt = -v
         kc, cc = self.contact_stiffness, self.contact_damping
         v = speed[..., None, None]
         lead = X.shape[:-1]
@@ -390,7 +399,7 @@ class CoupledModel:
             static_deflection=static_def,
             static_moment=static_mom,
             residual=residual,
-            positions=X,
+            positions=P,
             on_deck=on,
         )
 
@@ -399,13 +408,16 @@ class CoupledModel:
         W = self.static_loads
         return (W - T) if self.interaction else np.broadcast_to(W, T.shape)
 
-    def monitored(self, s: np.ndarray, T: np.ndarray, x_front: np.ndarray) -> np.ndarray:
+    def monitored(
+        self, s: np.ndarray, T: np.ndarray, x_front: np.ndarray, direction: int = 1
+    ) -> np.ndarray:
         """Deflection (m) and bending moment (N m) at the monitors, (B, 2 n_mon), for states
-        s (B, S), forces T (B, n) and front-axle positions (B,), statically corrected."""
+        s (B, S), forces T (B, n) and front-axle path positions (B,), statically corrected."""
         rows = np.concatenate([self.deflection_rows, self.moment_rows])
         out = s[:, self.iq] @ rows.T
         if self.static_correction:
-            X = np.asarray(x_front, dtype=float)[:, None] - self.vehicle.axle_offsets
+            P = np.asarray(x_front, dtype=float)[:, None] - self.vehicle.axle_offsets
+            X = self.deck_position(P, direction)
             phi, _, il, _ = self.shapes_at(X)
             res = il + phi @ self.residual_map  # (B, n, 2 nm)
             out += np.einsum("bnc,bn->bc", res, self.deck_loads(T))

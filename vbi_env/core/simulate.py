@@ -145,6 +145,7 @@ def simulate(
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
     tail_time: float = 0.0,
+    direction: int = 1,
     monitor=None,
     record=("deflection", "contact_force"),
     chunk_steps: int = 256,
@@ -154,8 +155,10 @@ def simulate(
     """Run one crossing per seed, all in one batched call.
 
     ``bridge``/``vehicle``/``road``: preset name, dict or config (defaults: the paper's bridge,
-    truck and a smooth road). ``speed`` (m/s) is constant. Each seed s draws its road from
-    ``numpy.random.default_rng(s)``; ``profiles`` gives the profiles directly instead.
+    truck and a smooth road). ``speed`` (m/s) is constant; ``direction`` +1 drives from deck
+    x = 0 towards the far end, -1 from the far end back (the road is laid along the path).
+    Each seed s draws its road from ``numpy.random.default_rng(s)``; ``profiles`` gives the
+    profiles directly instead.
     ``solver`` options: ``dt`` (s), ``integrator``, ``modes``, ``modal_cutoff`` (Hz),
     ``interaction``, ``initial_state``, ``contact``, ``rk_rtol``, ``rk_atol``
     (:class:`vbi_env.config.SolverConfig`). ``record``: histories to keep (see
@@ -166,6 +169,7 @@ def simulate(
             "speed": speed,
             "approach_length": approach_length,
             "tail_time": tail_time,
+            "direction": direction,
             "monitor": None if monitor is None else list(np.atleast_1d(monitor)),
         },
         "simulate",
@@ -186,7 +190,7 @@ def simulate(
     B = len(profiles)
     N = crossing_steps(model, scen.speed, scen.approach_length, scen.tail_time)
     x_lo, x_hi = road_range(model, scen.approach_length, scen.speed * N * model.dt)
-    sim = Simulator(model, road_model, B, x_min=x_lo, x_max=x_hi)
+    sim = Simulator(model, road_model, B, x_min=x_lo, x_max=x_hi, direction=scen.direction)
     sim.reset(profiles, -scen.approach_length, scen.speed)
 
     hist: dict[str, list[np.ndarray]] = {}
@@ -243,7 +247,9 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
     """Step-0 values of the recorded histories."""
     m = sim.model
     B = sim.batch
-    coef = m.coefficients(sim.x[:, None], sim.speed[:, None], sim.time[:, None], None)
+    coef = m.coefficients(
+        sim.x[:, None], sim.speed[:, None], sim.time[:, None], None, sim.direction
+    )
     defl, vel = sim.deck_state()
     if "deflection" in rec:
         keep("deflection", defl[None])
@@ -260,7 +266,8 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
         qdd = -(m.omega**2) * q - 2 * m.zeta * m.omega * qd + fb
         keep("acceleration", (qdd @ m.deflection_rows.T)[None])
     if "bending_moment" in rec:
-        keep("bending_moment", m.monitored(sim.s, sim.T, sim.x)[None, :, m.n_monitor :])
+        moment = m.monitored(sim.s, sim.T, sim.x, sim.direction)[:, m.n_monitor :]
+        keep("bending_moment", moment[None])
     if "static_deflection" in rec:
         keep("static_deflection", np.abs(coef.static_deflection[:, 0])[None] + np.zeros((1, B, 1)))
     if "contact_force" in rec:

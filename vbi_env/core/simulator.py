@@ -31,7 +31,8 @@ class Simulator:
     ``x_min``/``x_max`` (m): the range of axle positions the run can reach (it sets the road
     table; positions outside it are evaluated exactly, more slowly). ``controlled``: speeds
     follow accelerations given to :meth:`advance`; otherwise each crossing keeps the speed
-    given at :meth:`reset`.
+    given at :meth:`reset`. ``direction``: +1 drives towards increasing deck x, -1 the other
+    way; positions are path coordinates (m, 0 at the entrance driven towards).
     """
 
     def __init__(
@@ -43,7 +44,11 @@ class Simulator:
         x_min: float,
         x_max: float,
         controlled: bool = False,
+        direction: int = 1,
     ):
+        if direction not in (1, -1):
+            raise ValueError(f"direction = {direction!r} is not allowed: must be 1 or -1")
+        self.direction = direction
         self.model = model
         self.road_model = road_model
         self.batch = int(batch)
@@ -149,7 +154,7 @@ class Simulator:
         r, dr = sub.evaluate(X, per_profile=True)
         s = m.equilibrium_state(len(idx), r)
         if self.logic_control:
-            phi, _, _, on = m.shapes_at(X)
+            phi, _, _, on = m.shapes_at(m.deck_position(X, self.direction))
             for i in range(m.n_axles):
                 rows = np.flatnonzero(on[:, i])
                 if len(rows):
@@ -159,7 +164,11 @@ class Simulator:
                     s[rows] = sub_s
         self.s[idx] = s
         coef = m.coefficients(
-            self.x[idx][:, None], self.speed[idx][:, None], self.time[idx][:, None], None
+            self.x[idx][:, None],
+            self.speed[idx][:, None],
+            self.time[idx][:, None],
+            None,
+            self.direction,
         )
         e = m.road_forcing(r, dr, self.speed[idx])
         self.T[idx] = np.einsum("bns,bs->bn", coef.E[:, 0], s) + e
@@ -181,7 +190,7 @@ class Simulator:
             if not np.all(np.isfinite(accel)):
                 raise ValueError(f"accel = {accel.tolist()!r} is not allowed: must be finite")
         x, v, t, a, shared = self._kinematics(m_steps, accel)
-        coef = model.coefficients(x, v, t, a)
+        coef = model.coefficients(x, v, t, a, self.direction)
         e = self.roads.forcing(
             coef.positions[0] if shared else coef.positions,
             -model.contact_stiffness,
@@ -288,7 +297,7 @@ class Simulator:
             return r[:, 0], dr[:, 0]
 
         s_hist, T_hist, self._rk_h = rk_merson_chunk(
-            self.model, self.s, kin, road_flat, m_steps, h0=self._rk_h
+            self.model, self.s, kin, road_flat, m_steps, h0=self._rk_h, direction=self.direction
         )
         return s_hist, T_hist
 
@@ -296,7 +305,7 @@ class Simulator:
     def deck_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Deflection (m, downward) and its rate (m/s) at the monitored points, (B, n_mon)."""
         m = self.model
-        defl = m.monitored(self.s, self.T, self.x)[:, : m.n_monitor]
+        defl = m.monitored(self.s, self.T, self.x, self.direction)[:, : m.n_monitor]
         return defl, self.s[:, m.iqd] @ m.velocity_rows.T
 
     def vehicle_state(self) -> tuple[np.ndarray, np.ndarray]:
