@@ -733,6 +733,7 @@ class RoadConfig:
 INTEGRATORS = ("newmark", "rk-merson")
 INITIAL_STATES = ("equilibrium", "logic-control")
 CONTACTS = ("linear", "unilateral")
+BACKENDS = ("auto", "numpy", "numba")
 
 
 @dataclass(frozen=True)
@@ -747,6 +748,9 @@ class SolverConfig:
     ``static_correction``: with modal reduction, add the quasi-static response of the dropped
     modes to the monitored deflections and moments (mode-acceleration method).
     ``rk_rtol``/``rk_atol``: RK-Merson error tolerances.
+    ``backend``: ``"auto"`` (the compiled kernel of ``vbi-env[fast]`` for small or
+    desynchronised batches when numba is installed, numpy otherwise), ``"numpy"`` or
+    ``"numba"``. Backends agree to rounding.
     """
 
     dt: float = 1e-3
@@ -759,6 +763,7 @@ class SolverConfig:
     contact: str = "linear"
     rk_rtol: float = 1e-7
     rk_atol: float = 1e-10
+    backend: str = "auto"
 
     @classmethod
     def coerce(cls, data: Any, path: str = "solver") -> SolverConfig:
@@ -786,7 +791,18 @@ class SolverConfig:
             contact=check_choice(f"{path}.contact", d["contact"], CONTACTS),
             rk_rtol=check_real(f"{path}.rk_rtol", d["rk_rtol"], low=1e-14, high=1e-2),
             rk_atol=check_real(f"{path}.rk_atol", d["rk_atol"], low=1e-16, high=1.0),
+            backend=_check_backend(f"{path}.backend", d["backend"]),
         )
+
+
+def _check_backend(path: str, value: Any) -> str:
+    check_choice(path, value, BACKENDS)
+    if value == "numba":
+        from vbi_env.core import kernels
+
+        if not kernels.AVAILABLE:
+            fail(path, value, "needs numba: pip install 'vbi-env[fast]' (or use 'auto'/'numpy')")
+    return value
 
 
 @dataclass(frozen=True)

@@ -283,6 +283,13 @@ class CoupledModel:
         }
         if self.dense_phi:
             self.phi_and_outputs = np.ascontiguousarray(np.concatenate([self.PhiT, R], axis=1))
+        #: extra arrays of the compiled kernel (vbi_env.core.kernels)
+        self.kernel_arrays = {
+            "nodes": self.bridge.nodes,
+            "elem_len": self.bridge.element_length,
+            "load_transfer": self.vehicle.load_transfer(1.0),
+            "inv_omega2": 1.0 / self.omega**2,
+        }
 
     def output_terms(self, coef: StepCoefficients) -> tuple[np.ndarray, np.ndarray]:
         """Per-step force map RT (Bk, m+1, n, c) and constant (Bk, m+1, c) of the outputs:

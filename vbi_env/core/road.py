@@ -230,6 +230,25 @@ class RoadTable:
             self.values = np.ascontiguousarray(
                 _grid_values(self.profiles, self.x0, self.spacing, n).transpose(0, 2, 1)
             )
+        self._stack_harmonics()
+
+    def _stack_harmonics(self) -> None:
+        """(B, M) amplitudes/phases and (M,) wavenumbers, for the compiled kernel's exact
+        fallback off the table (zeros for smooth roads)."""
+        rough = [p for p in self.profiles if not p.smooth]
+        M = len(rough[0].wavenumbers) if rough else 1
+        self.wavenumbers = rough[0].wavenumbers if rough else np.zeros(1)
+        self.amplitudes = np.zeros((self.batch, M))
+        self.phases = np.zeros((self.batch, M))
+        for i, p in enumerate(self.profiles):
+            if not p.smooth:
+                self.amplitudes[i] = p.amplitudes
+                self.phases[i] = p.phases
+
+    @property
+    def kernel_values(self) -> np.ndarray:
+        """Table values for the compiled kernel ((B, 2, 3) zeros for a smooth batch)."""
+        return self.values if self.values is not None else np.zeros((self.batch, 2, 3))
 
     def replace(self, index: int, profile: RoadProfile) -> None:
         """Replace profile ``index`` (vector-env resets) keeping the grid."""
@@ -240,6 +259,7 @@ class RoadTable:
             self.values = np.zeros((self.batch, self.n, 3))
         self.values[index] = _grid_values([profile], self.x0, self.spacing, self.n)[0].T
         self.smooth = all(p.smooth for p in self.profiles)
+        self._stack_harmonics()
 
     def take(self, indices) -> RoadTable:
         """A table of a subset of the profiles (same grid)."""
@@ -249,6 +269,7 @@ class RoadTable:
         new.batch = len(new.profiles)
         new.values = None if self.values is None else self.values[np.asarray(indices)]
         new.smooth = all(p.smooth for p in new.profiles)
+        new._stack_harmonics()
         return new
 
     def _basis(self, x: np.ndarray):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from vbi_env.core import kernels
 from vbi_env.core.integrators import (
     ChunkStates,
     NonFiniteStateError,
@@ -22,7 +23,10 @@ from vbi_env.core.model import CoupledModel
 from vbi_env.core.response import STATE_RECORDS, ChunkResponse, RunningMaxima, chunk_response
 from vbi_env.core.road import RoadModel, RoadProfile, RoadTable
 
-__all__ = ["Simulator"]
+__all__ = ["KERNEL_MAX_SHARED_BATCH", "Simulator"]
+
+#: Above this batch size a batch with shared kinematics uses the numpy GEMM path.
+KERNEL_MAX_SHARED_BATCH = 16
 
 
 class Simulator:
@@ -136,7 +140,8 @@ class Simulator:
                     f"profiles has {len(profiles)} item(s), not allowed: need one per crossing "
                     f"({self.batch})"
                 )
-            self.roads = RoadTable(profiles, self.x_min, self.x_max)
+            spacing = min(0.05, self.road_model.shortest_wavelength / 16)
+            self.roads = RoadTable(profiles, self.x_min, self.x_max, spacing=spacing)
         else:
             idx = np.atleast_1d(np.asarray(index, dtype=np.intp))
             if self.roads is None:
@@ -189,7 +194,10 @@ class Simulator:
             accel = np.broadcast_to(np.asarray(accel, dtype=float), (self.batch,)).copy()
             if not np.all(np.isfinite(accel)):
                 raise ValueError(f"accel = {accel.tolist()!r} is not allowed: must be finite")
+        record = frozenset(record)
         x, v, t, a, shared = self._kinematics(m_steps, accel)
+        if not record and self._use_kernel(shared):
+            return self._advance_kernel(m_steps, accel, x, v, a)
         coef = model.coefficients(x, v, t, a, self.direction)
         e = self.roads.forcing(
             coef.positions[0] if shared else coef.positions,
@@ -200,7 +208,6 @@ class Simulator:
         r = None
         if self.logic_control:
             r, _ = self._road(coef.positions, shared)
-        record = frozenset(record)
         if self.integrator == "newmark":
             events = self._entry_events(coef, r, shared) if self.logic_control else None
             states = newmark_chunk(
@@ -236,6 +243,124 @@ class Simulator:
         self.speed = np.broadcast_to(ve, (self.batch,)).copy()
         if accel is not None:
             self.accel = np.broadcast_to(a[:, -2], (self.batch,)).copy()
+        self.last_response = resp
+        return resp
+
+    # ------------------------------------------------------------------ compiled kernel
+    def _use_kernel(self, shared: bool) -> bool:
+        """The compiled per-crossing kernel: requested, or automatic for small or
+        desynchronised batches (the shared-kinematics GEMM path is faster for large ones)."""
+        backend = self.model.solver.backend
+        if backend == "numpy" or not kernels.AVAILABLE:
+            return False
+        if self.integrator != "newmark" or self.unilateral or self.logic_control:
+            return False
+        return backend == "numba" or not shared or self.batch <= KERNEL_MAX_SHARED_BATCH
+
+    def _advance_kernel(self, m_steps: int, accel, x, v, a) -> ChunkResponse:
+        model, B = self.model, self.batch
+        veh = model.vehicle
+        controlled = self.controlled and accel is not None
+        if controlled:
+            x_start, acc = self.x.copy(), np.asarray(accel, dtype=float)
+        else:
+            x_start, acc = self.x_origin.copy(), np.zeros(B)
+        roads = self.roads
+        nm, n = model.n_monitor, model.n_axles
+        c = 2 * nm + n
+        chunk_max = np.zeros((B, c))
+        chunk_static = np.zeros((B, 2 * nm))
+        chunk_min = np.full((B, n), np.inf)
+        s_out = np.empty_like(self.s)
+        dummy3 = np.zeros((0, 0, 0))
+        k = model.kernel_arrays
+        kernels.newmark_kernel(
+            controlled,
+            x_start,
+            self.speed.copy(),
+            acc,
+            self.step.copy(),
+            model.dt,
+            m_steps,
+            self.direction,
+            k["nodes"],
+            k["elem_len"],
+            model.element_values,
+            model.n_modes,
+            nm,
+            model.bridge_phi,
+            model.bridge_gamma,
+            model.interaction,
+            model.vehicle_phi,
+            model.vehicle_gamma,
+            model.G_vehicle,
+            veh.stiffness,
+            veh.damping,
+            veh.dof_mass,
+            veh.contact_dof,
+            veh.body_dof,
+            model.contact_stiffness,
+            model.contact_damping,
+            model.static_loads,
+            veh.axle_offsets,
+            veh.engine_amplitude,
+            veh.engine_frequency,
+            veh.engine_phase,
+            k["load_transfer"],
+            model.deflection_rows,
+            model.moment_rows,
+            k["inv_omega2"],
+            model.static_correction,
+            roads.kernel_values,
+            roads.x0,
+            roads.spacing,
+            roads.smooth,
+            roads.amplitudes,
+            roads.phases,
+            roads.wavenumbers,
+            self.w_prev,
+            self.T,
+            s_out,
+            chunk_max,
+            chunk_static,
+            chunk_min,
+            dummy3,
+            dummy3,
+            dummy3,
+            False,
+            False,
+        )
+        if not (np.all(np.isfinite(s_out)) and np.all(np.isfinite(self.T))):
+            bad = np.flatnonzero(~np.all(np.isfinite(s_out), axis=1))
+            raise NonFiniteStateError(
+                f"non-finite state in crossing(s) {bad.tolist()} between t = "
+                f"{self.time.min():.6g} s and t = {self.time.max() + m_steps * model.dt:.6g} s"
+            )
+        run = self.running
+        cols = model.output_columns
+        np.maximum(
+            run.dynamic_deflection, chunk_max[:, cols["deflection"]], out=run.dynamic_deflection
+        )
+        np.maximum(run.dynamic_moment, chunk_max[:, cols["bending_moment"]], out=run.dynamic_moment)
+        np.maximum(
+            run.max_body_acceleration,
+            chunk_max[:, cols["body_acceleration"]],
+            out=run.max_body_acceleration,
+        )
+        np.maximum(run.static_deflection, chunk_static[:, :nm], out=run.static_deflection)
+        np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
+        np.minimum(run.min_contact_force, chunk_min, out=run.min_contact_force)
+        self.s = s_out
+        self.step += m_steps
+        self.x = np.broadcast_to(x[:, -1], (B,)).copy()
+        self.speed = np.broadcast_to(v[:, -1], (B,)).copy()
+        if controlled:
+            self.accel = np.broadcast_to(a[:, -2], (B,)).copy()
+        resp = ChunkResponse(
+            max_deflection=chunk_max[:, cols["deflection"]].copy(),
+            max_body_acceleration=chunk_max[:, cols["body_acceleration"]].copy(),
+            min_contact_force=chunk_min,
+        )
         self.last_response = resp
         return resp
 
