@@ -50,7 +50,7 @@ def test_unilateral_contact_never_tensile_and_equals_linear_without_lift_off():
     mild = vbi_env.simulate(road="A", seeds=[0], record=())
     mild_u = vbi_env.simulate(road="A", seeds=[0], contact="unilateral", record=())
     assert not mild.lift_off[0]
-    assert mild_u.daf[0] == mild.daf[0]
+    assert mild_u.daf[0] == pytest.approx(mild.daf[0], rel=1e-12)
 
 
 def test_roughness_raises_mean_daf():

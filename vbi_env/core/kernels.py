@@ -142,10 +142,7 @@ def _kin(controlled, x_start, v_start, a, step0, j, dt):
     if not controlled:
         return x_start + v_start * t, v_start, t, 0.0
     tau = j * dt
-    if a < 0.0:
-        t_stop = -v_start / a
-    else:
-        t_stop = np.inf
+    t_stop = -v_start / a if a < 0.0 else np.inf
     te = tau if tau < t_stop else t_stop
     x = x_start + v_start * te + 0.5 * a * te * te
     v = v_start + a * te
@@ -284,7 +281,7 @@ def _newmark_kernel(
         proj = big[7, :K]
         q_eff = big[8, :K]
         # ---- step 0: s_0 = w_{-1} + G_0 T_0, then w_0 = Phi s_0 + G_0 T_0 + g_0
-        x, v, t, a_eff = _kin(controlled, x_start[b], v_start[b], accel[b], step0[b], 0, dt)
+        x, _, t, a_eff = _kin(controlled, x_start[b], v_start[b], accel[b], step0[b], 0, dt)
         _step_shapes(
             x, n, offsets, direction, L, nodes, elem_len, elem_vals, K, C, phi, dphi, il, P
         )
