@@ -17,6 +17,9 @@ from vbi_env.core import (
     build_vehicle,
     simulate,
 )
+from vbi_env.envs import register_envs
+
+register_envs()
 
 __version__ = "0.1.0"
 

@@ -126,3 +126,54 @@ def test_reverse_crossing_equals_forward_crossing_of_mirrored_bridge():
         a, b = getattr(fwd, name), getattr(rev, name)
         assert np.abs(a - b).max() < 1e-7 * np.abs(a).max(), name
     assert rev.daf[0] == pytest.approx(fwd.daf[0], rel=1e-7)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
+def test_advancing_a_subset_of_rows_equals_advancing_them_alone(backend):
+    from vbi_env.core.simulate import build_model
+    from vbi_env.core.simulator import Simulator
+
+    road = build_road("C")
+    model = build_model(solver={"backend": backend})
+    acc = np.array([0.3, -0.2, 0.1, 0.0])
+
+    def fresh():
+        sim = Simulator(model, road, 4, x_min=-60, x_max=200, controlled=True)
+        sim.reset([road.sample(np.random.default_rng(s)) for s in range(4)], -30.0, [8, 9, 10, 11])
+        return sim
+
+    a = fresh()
+    a.advance(50, accel=acc)
+    resp = a.advance(20, accel=acc, rows=[3, 1])
+    assert resp.max_deflection.shape[0] == 2
+    for r in range(4):
+        b = fresh()
+        b.advance(50, accel=acc)
+        if r in (1, 3):
+            b.advance(20, accel=acc)
+        assert a.step[r] == b.step[r]
+        np.testing.assert_allclose(a.s[r], b.s[r], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(a.monitored[r], b.monitored[r], rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(
+            a.running.dynamic_deflection[r], b.running.dynamic_deflection[r]
+        )
+    with pytest.raises(ValueError, match="rows"):
+        a.advance(5, accel=acc, rows=[4])
+
+
+def test_non_finite_error_names_the_crossings():
+    from vbi_env.core import NonFiniteStateError
+    from vbi_env.core.simulate import build_model
+    from vbi_env.core.simulator import Simulator
+
+    road = build_road(None)
+    for backend in ("numpy", "auto"):
+        sim = Simulator(build_model(solver={"backend": backend}), road, 3, x_min=-10, x_max=60)
+        sim.reset([road.sample(np.random.default_rng(i)) for i in range(3)], 0.0, 10.0)
+        sim.w_prev[2, 0] = np.inf
+        with pytest.raises(NonFiniteStateError) as info:
+            sim.advance(5)
+        assert info.value.crossings.tolist() == [2]
+        with pytest.raises(NonFiniteStateError) as info:
+            sim.advance(5, rows=[0, 2])
+        assert info.value.crossings.tolist() == [2]

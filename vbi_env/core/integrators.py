@@ -27,7 +27,15 @@ __all__ = [
 
 
 class NonFiniteStateError(FloatingPointError):
-    """The integration produced a non-finite state."""
+    """The integration produced a non-finite state.
+
+    ``crossings``: indices (in the batch) of the crossings whose state is not finite (all of
+    the batch when they cannot be told apart, as with RK-Merson's shared step size).
+    """
+
+    def __init__(self, message: str, crossings=()):
+        super().__init__(message)
+        self.crossings = np.asarray(crossings, dtype=np.intp)
 
 
 def _unilateral_fix(
@@ -81,6 +89,7 @@ class ChunkStates:
     Y_max: np.ndarray
     Y: np.ndarray | None = None
     s: np.ndarray | None = None
+    monitored: np.ndarray | None = None  # (B, 2 n_mon) outputs of the last step
 
 
 def newmark_chunk(
@@ -193,6 +202,7 @@ def _newmark_shared(
     w_last = wX.T.copy()
     T_last = TX.T
     s_last = w_last + T_last @ G[m].T
+    monitored = out[S : S + 2 * model.n_monitor].T.copy()
     T_out = T_hist.transpose(0, 2, 1)
     s_hist = None
     if keep_states:
@@ -204,6 +214,7 @@ def _newmark_shared(
         Y_max=y_max.T.copy(),
         Y=None if Y_hist is None else np.ascontiguousarray(Y_hist.transpose(0, 2, 1)),
         s=s_hist,
+        monitored=monitored,
     )
 
 
@@ -297,7 +308,15 @@ def _newmark_general(
         np.abs(Y, out=y_abs)
         np.maximum(y_max, y_abs, out=y_max)
     s_last = (s_hist[-1] if keep_states else s_buf).copy()
-    return ChunkStates(s_last=s_last, w_last=w_last, T=T_hist, Y_max=y_max, Y=Y_hist, s=s_hist)
+    return ChunkStates(
+        s_last=s_last,
+        w_last=w_last,
+        T=T_hist,
+        Y_max=y_max,
+        Y=Y_hist,
+        s=s_hist,
+        monitored=Y[:, : 2 * model.n_monitor].copy(),
+    )
 
 
 def outputs_from_states(
@@ -400,7 +419,11 @@ def rk_merson_chunk(
             scale = atol + rtol * np.maximum(np.abs(s), np.abs(s_new))
             ratio = float(np.max(err / scale))
             if not np.isfinite(ratio):
-                raise NonFiniteStateError("RK-Merson produced a non-finite state")
+                bad = np.flatnonzero(~np.all(np.isfinite(s_new), axis=1))
+                raise NonFiniteStateError(
+                    f"RK-Merson produced a non-finite state in crossing(s) {bad.tolist()}",
+                    bad if len(bad) else np.arange(B),
+                )
             if ratio <= 1.0:
                 s = s_new
                 tau += h

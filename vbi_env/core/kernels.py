@@ -23,7 +23,15 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "newmark_kernel"]
+__all__ = ["AVAILABLE", "csr", "newmark_kernel"]
+
+
+def csr(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row pointers, column indices and values of the non-zeros of a dense matrix."""
+    mask = a != 0.0
+    ptr = np.concatenate([[0], np.cumsum(mask.sum(axis=1))]).astype(np.int64)
+    cols = np.nonzero(mask)[1].astype(np.int64)
+    return ptr, cols, a[mask].astype(np.float64)
 
 
 #: reassociation lets LLVM vectorise the short reductions; NaN/inf semantics are kept so that
@@ -101,11 +109,16 @@ def _shapes(X, nodes, elem_len, elem_vals, K, C, direction, phi, dphi, il, i):
         for c in range(C - K):
             il[i, c] = 0.0
         return False
-    e = np.searchsorted(nodes, X, side="right") - 1
-    if e < 0:
-        e = 0
-    if e > elem_len.shape[0] - 1:
-        e = elem_len.shape[0] - 1
+    # element containing X: the last node <= X (binary search)
+    lo = 0
+    hi = nodes.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if nodes[mid] <= X:
+            lo = mid
+        else:
+            hi = mid
+    e = lo
     Le = elem_len[e]
     xi = (X - nodes[e]) / Le
     xi2 = xi * xi
@@ -172,8 +185,10 @@ def _known_forces(
     for d in range(nv):
         fv[d] = 0.0
     for i in range(n):
-        fv[body_dof[i]] += eng_amp[i] * np.sin(2 * np.pi * eng_freq * t + eng_phase[i])
-        fv[body_dof[i]] += lt_coef[i] * a_eff
+        if eng_amp[i] != 0.0:
+            fv[body_dof[i]] += eng_amp[i] * np.sin(2 * np.pi * eng_freq * t + eng_phase[i])
+        if a_eff != 0.0:
+            fv[body_dof[i]] += lt_coef[i] * a_eff
 
 
 def _newmark_kernel(
@@ -193,8 +208,12 @@ def _newmark_kernel(
     bridge_phi,
     bridge_gamma,
     interaction,
-    veh_phi,
-    veh_gamma,
+    phi_ptr,
+    phi_col,
+    phi_val,
+    gam_ptr,
+    gam_col,
+    gam_val,
     Gv,
     veh_K,
     veh_C,
@@ -220,9 +239,11 @@ def _newmark_kernel(
     amps,
     phases,
     wavenum,
+    rows,
     w_prev,
     T_state,
     s_out,
+    mon_out,
     chunk_max,
     chunk_static,
     chunk_mincomp,
@@ -232,10 +253,11 @@ def _newmark_kernel(
     keep_outputs,
     keep_states,
 ):
-    """Advance B crossings by m steps (see module docstring). Arrays are updated in place:
-    w_prev, T_state (carried predictor and forces), s_out (final states), chunk_max (B, c)
-    max |Y|, chunk_static (B, 2 nm) max |static deflection / moment|, chunk_mincomp (B, n)
-    min tyre compression, and the histories when kept."""
+    """Advance the crossings ``rows`` by m steps (see module docstring). Arrays are updated
+    in place for those rows: w_prev, T_state (carried predictor and forces), s_out (final
+    states), mon_out (B, 2 nm) last monitored outputs, chunk_max (B, c) max |Y|, chunk_static
+    (B, 2 nm) max |static deflection / moment|, chunk_mincomp (B, n) min tyre compression,
+    and the histories when kept."""
     B = w_prev.shape[0]
     S = w_prev.shape[1]
     n = offsets.shape[0]
@@ -255,7 +277,8 @@ def _newmark_kernel(
     mat_b = np.zeros((B, n, n))
     vec_b = np.zeros((B, 6, max(n, c_out)))
     big_b = np.zeros((B, 9, max(S, K, nv)))
-    for b in _prange(B):
+    for bi in _prange(rows.shape[0]):
+        b = rows[bi]
         phi = phi_b[b]
         dphi = dphi_b[b]
         il = il_b[b]
@@ -361,12 +384,14 @@ def _newmark_kernel(
                     + GT[K + k]
                     + bridge_gamma[k, 1] * f
                 )
+            # vehicle block: the axles are independent, so Phi_v and Gamma_v are sparse
             for r_ in range(2 * nv):
                 acc = 0.0
-                for c_ in range(2 * nv):
-                    acc += veh_phi[r_, c_] * s[2 * K + c_]
-                for d in range(nv):
-                    acc += veh_gamma[r_, d] * (fv[d] + fv_n[d])
+                for p_ in range(phi_ptr[r_], phi_ptr[r_ + 1]):
+                    acc += phi_val[p_] * s[2 * K + phi_col[p_]]
+                for p_ in range(gam_ptr[r_], gam_ptr[r_ + 1]):
+                    d = gam_col[p_]
+                    acc += gam_val[p_] * (fv[d] + fv_n[d])
                 w[2 * K + r_] = acc + GT[2 * K + r_]
             # advance the per-step buffers: step j becomes current
             for i in range(n):
@@ -526,6 +551,8 @@ def _newmark_kernel(
             s_out[b, r_] = s[r_]
         for i in range(n):
             T_state[b, i] = T[i]
+        for col in range(2 * nm):
+            mon_out[b, col] = Y[col]
 
 
 def _compiled(name: str, parallel: bool):
@@ -551,5 +578,5 @@ PARALLEL_BATCH = 32
 
 def newmark_kernel(*args) -> None:
     """Run the kernel, serial for small batches, multi-threaded for large ones."""
-    batch = args[1].shape[0]  # x_start
+    batch = args[47].shape[0]  # rows
     (_parallel if batch >= PARALLEL_BATCH else _serial)(*args)

@@ -284,7 +284,11 @@ class CoupledModel:
         if self.dense_phi:
             self.phi_and_outputs = np.ascontiguousarray(np.concatenate([self.PhiT, R], axis=1))
         #: extra arrays of the compiled kernel (vbi_env.core.kernels)
+        from vbi_env.core.kernels import csr
+
         self.kernel_arrays = {
+            "vehicle_phi_csr": csr(self.vehicle_phi),
+            "vehicle_gamma_csr": csr(self.vehicle_gamma),
             "nodes": self.bridge.nodes,
             "elem_len": self.bridge.element_length,
             "load_transfer": self.vehicle.load_transfer(1.0),

@@ -9,6 +9,7 @@ the path actually travelled (static = influence line x static axle loads, MODEL.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,6 +54,17 @@ class RunningMaxima:
             np.full((batch, n_axles), np.inf),
             np.zeros((batch, n_axles)),
         )
+
+    def take(self, rows) -> RunningMaxima:
+        """Copies of the rows ``rows``."""
+        return RunningMaxima(
+            *(getattr(self, f.name)[rows].copy() for f in dataclasses.fields(self))
+        )
+
+    def put(self, rows, other: RunningMaxima) -> None:
+        """Write ``other`` (from :meth:`take`) back into the rows ``rows``."""
+        for f in dataclasses.fields(self):
+            getattr(self, f.name)[rows] = getattr(other, f.name)
 
     def reset(self, index) -> None:
         for name in ("dynamic_deflection", "static_deflection", "dynamic_moment", "static_moment"):

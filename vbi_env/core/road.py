@@ -223,6 +223,7 @@ class RoadTable:
         n = int(np.ceil((x_max - self.x0) / self.spacing)) + 3
         self.n = n
         self.x_end = self.x0 + (n - 1) * self.spacing
+        self._rows = None  # rows of the storage this table reads (a view), None = all
         # layout (B, n, 3): node j holds (r, r', r'') contiguous for fast gathers
         if self.smooth:
             self.values = None
@@ -250,26 +251,30 @@ class RoadTable:
         """Table values for the compiled kernel ((B, 2, 3) zeros for a smooth batch)."""
         return self.values if self.values is not None else np.zeros((self.batch, 2, 3))
 
-    def replace(self, index: int, profile: RoadProfile) -> None:
-        """Replace profile ``index`` (vector-env resets) keeping the grid."""
-        self.profiles[index] = profile
-        if profile.smooth and self.values is None:
+    def replace(self, indices, profiles: list[RoadProfile]) -> None:
+        """Replace the profiles at ``indices`` (vector-env resets), keeping the grid; the new
+        rows are tabulated in one batched transform."""
+        idx = np.atleast_1d(np.asarray(indices, dtype=np.intp))
+        profiles = list(profiles)
+        for i, p in zip(idx, profiles, strict=True):
+            self.profiles[int(i)] = p
+        if self.values is None and all(p.smooth for p in profiles):
             return
         if self.values is None:
             self.values = np.zeros((self.batch, self.n, 3))
-        self.values[index] = _grid_values([profile], self.x0, self.spacing, self.n)[0].T
+        self.values[idx] = _grid_values(profiles, self.x0, self.spacing, self.n).transpose(0, 2, 1)
         self.smooth = all(p.smooth for p in self.profiles)
         self._stack_harmonics()
 
-    def take(self, indices) -> RoadTable:
-        """A table of a subset of the profiles (same grid)."""
+    def view(self, rows) -> RoadTable:
+        """The profiles at ``rows`` evaluated from this table's storage (no copy)."""
         new = RoadTable.__new__(RoadTable)
         new.__dict__.update(self.__dict__)
-        new.profiles = [self.profiles[i] for i in indices]
-        new.batch = len(new.profiles)
-        new.values = None if self.values is None else self.values[np.asarray(indices)]
+        rows = np.asarray(rows, dtype=np.intp)
+        new._rows = rows if self._rows is None else self._rows[rows]
+        new.profiles = [self.profiles[i] for i in rows]
+        new.batch = len(rows)
         new.smooth = all(p.smooth for p in new.profiles)
-        new._stack_harmonics()
         return new
 
     def _basis(self, x: np.ndarray):
@@ -307,15 +312,18 @@ class RoadTable:
 
     def _contract(self, j: np.ndarray, weights: np.ndarray, shared: bool) -> np.ndarray:
         """sum_k values[node(j, k)] * weights[k]: six gathers of (B, ...) arrays."""
-        flat = self.values.reshape(self.batch, -1)
+        flat = self.values.reshape(self.values.shape[0], -1)
         base = 3 * j
+        rows = np.arange(self.batch) if self._rows is None else self._rows
         out = None
         for k in range(6):
             idx = base + k
-            if shared:
+            if shared and self._rows is None:
                 g = flat[:, idx]
+            elif shared:
+                g = flat[np.ix_(rows, idx.ravel())].reshape((self.batch, *idx.shape))
             else:
-                g = np.take_along_axis(flat, idx.reshape(self.batch, -1), axis=1).reshape(idx.shape)
+                g = flat[rows.reshape((-1,) + (1,) * (idx.ndim - 1)), idx]
             term = g * weights[k]
             out = term if out is None else out + term
         return out

@@ -69,6 +69,8 @@ class Simulator:
         self.speed = np.zeros(B)
         self.accel = np.zeros(B)
         self.running = RunningMaxima.zeros(B, model.n_monitor, n)
+        #: deflection | bending moment at the monitors at the current step, (B, 2 n_mon)
+        self.monitored = np.zeros((B, 2 * model.n_monitor))
         self.roads: RoadTable | None = None
         self.last_response: ChunkResponse | None = None
         self.unilateral = model.solver.contact == "unilateral"
@@ -87,15 +89,18 @@ class Simulator:
             return self.roads.evaluate(X[0])
         return self.roads.evaluate(X, per_profile=True)
 
-    def _kinematics(self, m: int, accel, index=None):
-        """x, v, t, a arrays (Bk, m+1) for the next m steps; Bk = 1 when shared."""
+    def _kinematics(self, m: int, accel, index=None, allow_shared: bool = True):
+        """x, v, t, a arrays (Bk, m+1) for the next m steps of the crossings ``index`` (all if
+        None); Bk = 1 when they share their kinematics (and ``allow_shared``)."""
         dt = self.model.dt
         sl = slice(None) if index is None else index
         step = self.step[sl]
         j = np.arange(m + 1)
         if not self.controlled or accel is None:
             xo, v = self.x_origin[sl], self.speed[sl]
-            shared = bool(np.all(xo == xo[0]) and np.all(v == v[0]) and np.all(step == step[0]))
+            shared = allow_shared and bool(
+                np.all(xo == xo[0]) and np.all(v == v[0]) and np.all(step == step[0])
+            )
             if shared:
                 xo, v, step = xo[:1], v[:1], step[:1]
             t = (step[:, None] + j) * dt
@@ -104,7 +109,7 @@ class Simulator:
             return x, vv, t, None, shared
         a = np.asarray(accel, dtype=float)[sl]
         x0, v0 = self.x[sl], self.speed[sl]
-        shared = bool(
+        shared = allow_shared and bool(
             np.all(x0 == x0[0])
             and np.all(v0 == v0[0])
             and np.all(a == a[0])
@@ -146,15 +151,14 @@ class Simulator:
             idx = np.atleast_1d(np.asarray(index, dtype=np.intp))
             if self.roads is None:
                 raise RuntimeError("reset() of all crossings must come first")
-            for i, p in zip(idx, profiles, strict=True):
-                self.roads.replace(int(i), p)
+            self.roads.replace(idx, profiles)
         self.step[idx] = 0
         self.x_origin[idx] = x0
         self.x[idx] = x0
         self.speed[idx] = speed
         self.accel[idx] = 0.0
         self.running.reset(idx)
-        sub = self.roads.take(idx) if index is not None else self.roads
+        sub = self.roads.view(idx) if index is not None else self.roads
         X = self.x[idx][:, None] - m.vehicle.axle_offsets  # (b, n)
         r, dr = sub.evaluate(X, per_profile=True)
         s = m.equilibrium_state(len(idx), r)
@@ -182,11 +186,63 @@ class Simulator:
         self.running.static_deflection[idx] = np.abs(coef.static_deflection[:, 0])
         self.running.static_moment[idx] = np.abs(coef.static_moment[:, 0])
         self.running.min_contact_force[idx] = m.static_loads - self.T[idx]
+        self.monitored[idx] = m.monitored(s, self.T[idx], self.x[idx], self.direction)
 
     # ------------------------------------------------------------------ advance
-    def advance(self, m_steps: int, accel=None, record=frozenset()) -> ChunkResponse:
-        """Advance every crossing by ``m_steps`` steps of dt; ``accel`` (B,) m/s^2 when
-        controlled. Returns the requested histories of the new steps (m, B, ...)."""
+    def advance(self, m_steps: int, accel=None, record=frozenset(), rows=None) -> ChunkResponse:
+        """Advance crossings by ``m_steps`` steps of dt; ``accel`` (B,) m/s^2 when controlled.
+
+        ``rows``: indices of the crossings to advance (the others stay as they are); None for
+        all. Returns the requested histories of the new steps (m, B', ...) and the chunk's
+        maxima, for the advanced rows only when ``rows`` is given.
+        """
+        if rows is not None:
+            rows = np.unique(np.asarray(rows, dtype=np.intp))
+            if rows.size and (rows[0] < 0 or rows[-1] >= self.batch):
+                raise ValueError(
+                    f"rows = {rows.tolist()!r} is not allowed: indices must be in [0, {self.batch})"
+                )
+            if rows.size == self.batch:
+                rows = None
+        if rows is not None:
+            return self._advance_rows(m_steps, accel, frozenset(record), rows)
+        return self._advance_all(m_steps, accel, record)
+
+    def _advance_rows(self, m_steps, accel, record, rows) -> ChunkResponse:
+        """Advance a subset of the batch: the compiled kernel works on the rows in place,
+        the numpy path on a gathered sub-batch that is scattered back."""
+        if accel is not None:
+            accel = np.broadcast_to(np.asarray(accel, dtype=float), (self.batch,))
+        if not record and self._use_kernel(shared=False):
+            x, v, _, a, _ = self._kinematics(m_steps, accel, index=rows, allow_shared=False)
+            return self._advance_kernel(m_steps, accel, x, v, a, rows)
+        sub = self._take(rows)
+        try:
+            resp = sub._advance_all(m_steps, None if accel is None else accel[rows], record)
+        except NonFiniteStateError as err:
+            raise NonFiniteStateError(str(err), rows[err.crossings]) from err
+        self._put(rows, sub)
+        return resp
+
+    _ROW_ARRAYS = ("s", "w_prev", "T", "step", "x_origin", "x", "speed", "accel", "monitored")
+
+    def _take(self, rows) -> Simulator:
+        sub = object.__new__(Simulator)
+        sub.__dict__.update(self.__dict__)
+        sub.batch = len(rows)
+        for name in self._ROW_ARRAYS:
+            setattr(sub, name, getattr(self, name)[rows].copy())
+        sub.running = self.running.take(rows)
+        sub.roads = self.roads.view(rows)
+        return sub
+
+    def _put(self, rows, sub: Simulator) -> None:
+        for name in self._ROW_ARRAYS:
+            getattr(self, name)[rows] = getattr(sub, name)
+        self.running.put(rows, sub.running)
+        self._rk_h = sub._rk_h
+
+    def _advance_all(self, m_steps: int, accel=None, record=frozenset()) -> ChunkResponse:
         model = self.model
         if m_steps < 1:
             raise ValueError(f"m_steps = {m_steps!r} is not allowed: must be >= 1")
@@ -197,7 +253,7 @@ class Simulator:
         record = frozenset(record)
         x, v, t, a, shared = self._kinematics(m_steps, accel)
         if not record and self._use_kernel(shared):
-            return self._advance_kernel(m_steps, accel, x, v, a)
+            return self._advance_kernel(m_steps, accel, x, v, a, None)
         coef = model.coefficients(x, v, t, a, self.direction)
         e = self.roads.forcing(
             coef.positions[0] if shared else coef.positions,
@@ -210,29 +266,24 @@ class Simulator:
             r, _ = self._road(coef.positions, shared)
         if self.integrator == "newmark":
             events = self._entry_events(coef, r, shared) if self.logic_control else None
-            states = newmark_chunk(
-                model,
-                coef,
-                e,
-                self.w_prev,
-                self.T,
-                unilateral=self.unilateral,
-                events=events,
-                keep_outputs=bool(record),
-                keep_states=bool(record & STATE_RECORDS),
-            )
+            with np.errstate(invalid="ignore", over="ignore"):  # a blow-up raises below
+                states = self._newmark(model, coef, e, events, record)
         else:
             s_hist, T_hist = self._rk_chunk(m_steps, accel, shared)
             Y = outputs_from_states(model, coef, s_hist, T_hist)
-            states = ChunkStates(s_hist[-1].copy(), None, T_hist, np.abs(Y).max(axis=0), Y, s_hist)
-        last = states.s_last
-        if not (np.all(np.isfinite(last)) and np.all(np.isfinite(states.T[-1]))):
-            bad = np.flatnonzero(~np.all(np.isfinite(last), axis=1))
-            raise NonFiniteStateError(
-                f"non-finite state in crossing(s) {bad.tolist()} between t = "
-                f"{self.time.min():.6g} s and t = {self.time.max() + m_steps * model.dt:.6g} s"
+            states = ChunkStates(
+                s_last=s_hist[-1].copy(),
+                w_last=None,
+                T=T_hist,
+                Y_max=np.abs(Y).max(axis=0),
+                Y=Y,
+                s=s_hist,
+                monitored=Y[-1, :, : 2 * model.n_monitor].copy(),
             )
+        last = states.s_last
+        self._check_finite(last, states.T[-1], m_steps)
         resp = chunk_response(model, coef, states, self.running, record)
+        self.monitored = states.monitored
         self.s = last
         if states.w_last is not None:
             self.w_prev = states.w_last
@@ -257,21 +308,53 @@ class Simulator:
             return False
         return backend == "numba" or not shared or self.batch <= KERNEL_MAX_SHARED_BATCH
 
-    def _advance_kernel(self, m_steps: int, accel, x, v, a) -> ChunkResponse:
+    def _newmark(self, model, coef, e, events, record):
+        return newmark_chunk(
+            model,
+            coef,
+            e,
+            self.w_prev,
+            self.T,
+            unilateral=self.unilateral,
+            events=events,
+            keep_outputs=bool(record),
+            keep_states=bool(record & STATE_RECORDS),
+        )
+
+    def _check_finite(self, s: np.ndarray, T: np.ndarray, m_steps: int, rows=None) -> None:
+        good = np.all(np.isfinite(s), axis=1) & np.all(np.isfinite(T), axis=1)
+        if not good.all():
+            bad = np.flatnonzero(~good)
+            if rows is not None:
+                bad = bad[np.isin(bad, rows)]
+            t0 = self.time.min()
+            raise NonFiniteStateError(
+                f"non-finite state in crossing(s) {bad.tolist()} between t = {t0:.6g} s and "
+                f"t = {self.time.max() + m_steps * self.model.dt:.6g} s",
+                bad,
+            )
+
+    def _advance_kernel(self, m_steps: int, accel, x, v, a, rows) -> ChunkResponse:
+        """The compiled kernel on ``rows`` (all if None); x, v, a are the kinematics of those
+        rows from :meth:`_kinematics`."""
         model, B = self.model, self.batch
         veh = model.vehicle
         controlled = self.controlled and accel is not None
         if controlled:
-            x_start, acc = self.x.copy(), np.asarray(accel, dtype=float)
+            x_start, acc = self.x.copy(), np.asarray(accel, dtype=float).copy()
         else:
             x_start, acc = self.x_origin.copy(), np.zeros(B)
+        sel = np.arange(B) if rows is None else rows
         roads = self.roads
         nm, n = model.n_monitor, model.n_axles
         c = 2 * nm + n
         chunk_max = np.zeros((B, c))
         chunk_static = np.zeros((B, 2 * nm))
         chunk_min = np.full((B, n), np.inf)
-        s_out = np.empty_like(self.s)
+        s_out = self.s.copy()
+        mon_out = self.monitored.copy()
+        T_new = self.T.copy()
+        w_new = self.w_prev.copy()
         dummy3 = np.zeros((0, 0, 0))
         k = model.kernel_arrays
         kernels.newmark_kernel(
@@ -291,8 +374,8 @@ class Simulator:
             model.bridge_phi,
             model.bridge_gamma,
             model.interaction,
-            model.vehicle_phi,
-            model.vehicle_gamma,
+            *k["vehicle_phi_csr"],
+            *k["vehicle_gamma_csr"],
             model.G_vehicle,
             veh.stiffness,
             veh.damping,
@@ -318,9 +401,11 @@ class Simulator:
             roads.amplitudes,
             roads.phases,
             roads.wavenumbers,
-            self.w_prev,
-            self.T,
+            sel,
+            w_new,
+            T_new,
             s_out,
+            mon_out,
             chunk_max,
             chunk_static,
             chunk_min,
@@ -330,36 +415,30 @@ class Simulator:
             False,
             False,
         )
-        if not (np.all(np.isfinite(s_out)) and np.all(np.isfinite(self.T))):
-            bad = np.flatnonzero(~np.all(np.isfinite(s_out), axis=1))
-            raise NonFiniteStateError(
-                f"non-finite state in crossing(s) {bad.tolist()} between t = "
-                f"{self.time.min():.6g} s and t = {self.time.max() + m_steps * model.dt:.6g} s"
-            )
+        self._check_finite(s_out, T_new, m_steps, rows)
         run = self.running
         cols = model.output_columns
-        np.maximum(
-            run.dynamic_deflection, chunk_max[:, cols["deflection"]], out=run.dynamic_deflection
+        cm = chunk_max[sel]
+        run.dynamic_deflection[sel] = np.maximum(
+            run.dynamic_deflection[sel], cm[:, cols["deflection"]]
         )
-        np.maximum(run.dynamic_moment, chunk_max[:, cols["bending_moment"]], out=run.dynamic_moment)
-        np.maximum(
-            run.max_body_acceleration,
-            chunk_max[:, cols["body_acceleration"]],
-            out=run.max_body_acceleration,
+        run.dynamic_moment[sel] = np.maximum(run.dynamic_moment[sel], cm[:, cols["bending_moment"]])
+        run.max_body_acceleration[sel] = np.maximum(
+            run.max_body_acceleration[sel], cm[:, cols["body_acceleration"]]
         )
-        np.maximum(run.static_deflection, chunk_static[:, :nm], out=run.static_deflection)
-        np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
-        np.minimum(run.min_contact_force, chunk_min, out=run.min_contact_force)
-        self.s = s_out
-        self.step += m_steps
-        self.x = np.broadcast_to(x[:, -1], (B,)).copy()
-        self.speed = np.broadcast_to(v[:, -1], (B,)).copy()
+        run.static_deflection[sel] = np.maximum(run.static_deflection[sel], chunk_static[sel, :nm])
+        run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[sel, nm:])
+        run.min_contact_force[sel] = np.minimum(run.min_contact_force[sel], chunk_min[sel])
+        self.s, self.T, self.w_prev, self.monitored = s_out, T_new, w_new, mon_out
+        self.step[sel] += m_steps
+        self.x[sel] = x[:, -1]
+        self.speed[sel] = v[:, -1]
         if controlled:
-            self.accel = np.broadcast_to(a[:, -2], (B,)).copy()
+            self.accel[sel] = a[:, -2]
         resp = ChunkResponse(
-            max_deflection=chunk_max[:, cols["deflection"]].copy(),
-            max_body_acceleration=chunk_max[:, cols["body_acceleration"]].copy(),
-            min_contact_force=chunk_min,
+            max_deflection=chunk_max[sel][:, cols["deflection"]],
+            max_body_acceleration=chunk_max[sel][:, cols["body_acceleration"]],
+            min_contact_force=chunk_min[sel],
         )
         self.last_response = resp
         return resp
@@ -430,8 +509,7 @@ class Simulator:
     def deck_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Deflection (m, downward) and its rate (m/s) at the monitored points, (B, n_mon)."""
         m = self.model
-        defl = m.monitored(self.s, self.T, self.x, self.direction)[:, : m.n_monitor]
-        return defl, self.s[:, m.iqd] @ m.velocity_rows.T
+        return self.monitored[:, : m.n_monitor].copy(), self.s[:, m.iqd] @ m.velocity_rows.T
 
     def vehicle_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle DOF displacements (m, upward) and velocities (m/s), (B, nv)."""

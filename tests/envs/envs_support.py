@@ -1,0 +1,50 @@
+"""Shared settings of the environment tests: short episodes that keep every check meaningful."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+import vbi_env  # noqa: F401  (registers the env ids)
+
+IDS = ("vbi/Crossing-v0", "vbi/SpeedControl-v0", "vbi/Braking-v0")
+CONTROL_IDS = ("vbi/SpeedControl-v0", "vbi/Braking-v0")
+
+#: one 22.35 m span, 5 m of approach, 0.2 s per step and a coarse (64-harmonic) class-A road:
+#: episodes of 10-25 steps that still cross the whole bridge over a rough road
+FAST: dict[str, Any] = {
+    "bridge": "simply-supported",
+    "approach_length": 5.0,
+    "decision_interval": 0.2,
+    "road": {"class": "A", "harmonics": 64},
+}
+
+#: the warnings gymnasium's checker gives for an unbounded observation Box (by design here)
+UNBOUNDED_BOX = "ignore:.*Box observation space (minimum|maximum) value is.*infinity"
+
+
+def fast(env_id: str, **overrides: Any) -> dict[str, Any]:
+    """The FAST config for ``env_id`` with ``overrides``."""
+    return {**FAST, **overrides}
+
+
+def action_sequence(env_id: str, steps: int, num_envs: int | None = None, seed: int = 0):
+    """Reproducible random actions (zeros for the no-op Crossing-v0)."""
+    rng = np.random.default_rng(seed)
+    shape = (steps,) if num_envs is None else (steps, num_envs)
+    if env_id == "vbi/Crossing-v0":
+        return np.zeros(shape, dtype=np.int64)
+    return rng.uniform(-1.0, 1.0, size=(*shape, 1)).astype(np.float32)
+
+
+def assert_info_equal(a: dict, b: dict, exact: bool = True, rtol: float = 0.0) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        va, vb = a[key], b[key]
+        if isinstance(va, str | bool | np.bool_):
+            assert va == vb, key
+        elif exact:
+            assert np.array_equal(va, vb), (key, va, vb)
+        else:
+            np.testing.assert_allclose(va, vb, rtol=rtol, atol=1e-12, err_msg=key)

@@ -1,0 +1,124 @@
+"""``vbi/Braking-v0``: slow a fast truck down by a point on the bridge, gently for the bridge."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from vbi_env.config import ConfigError
+from vbi_env.envs.base import ControlTask, VBIEnv
+from vbi_env.envs.config import BrakingConfig
+
+__all__ = ["BrakingEnv", "BrakingTask"]
+
+
+class BrakingTask(ControlTask):
+    """Braking effort -> deceleration, plus the target-speed penalty."""
+
+    config_class = BrakingConfig
+    reward_names: ClassVar[tuple[str, ...]] = (*ControlTask.reward_names, "target")
+
+    def __init__(self, config, batch):
+        super().__init__(config, batch)
+        c = self.config
+        tp = self.deck_length if c.target_position is None else c.target_position
+        if tp > self.exit_position:
+            raise ConfigError(
+                f"{c.env_id}.target_position = {tp!r} is not allowed: must be <= "
+                f"{self.exit_position:g} m (deck length + truck length), where the episode ends"
+            )
+        self.target_position = float(tp)
+        self.target_passed = np.zeros(self.batch, dtype=bool)
+        self.speed_at_target = np.zeros(self.batch)
+        self.last_effort = np.zeros(self.batch)
+
+    def _reset_rows(self, rows):
+        super()._reset_rows(rows)
+        self.target_passed[rows] = False
+        self.last_effort[rows] = 0.0
+
+    def command(self, values, speed):
+        cmd = -0.5 * (values + 1.0) * self.config.max_deceleration
+        return cmd, self._clip_to_speeds(cmd, speed)
+
+    def _task_terms(self, t, duration):
+        c = self.config
+        effort = -t.command / c.max_deceleration
+        self.last_effort = np.where(t.frozen, self.last_effort, effort)
+        xt = self.target_position
+        new = t.active & ~self.target_passed & (t.x1 >= xt)
+        excess = np.zeros(self.batch)
+        if new.any():
+            # speed where the front axle passes the target, constant deceleration a over the step
+            v2 = t.v0[new] ** 2 + 2.0 * t.accel[new] * (xt - t.x0[new])
+            lo = np.minimum(t.v0[new], t.v1[new])
+            hi = np.maximum(t.v0[new], t.v1[new])
+            vt = np.clip(np.sqrt(np.maximum(v2, 0.0)), lo, hi)
+            self.speed_at_target[new] = vt
+            self.target_passed |= new
+            excess[new] = np.maximum(vt - c.target_speed, 0.0) / c.target_speed
+        return {"target": -c.target_weight * excess}
+
+    def render_state(self, row):
+        state = super().render_state(row)
+        state["target_position"] = self.target_position
+        state["note"] = f"\ntarget: <= {self.config.target_speed:g} m/s at the dashed line"
+        return state
+
+    def _extra_info(self, out):
+        super()._extra_info(out)
+        c = self.config
+        passed = self.target_passed
+        v_at = np.where(passed, self.speed_at_target, self.sim.speed)
+        excess = np.where(passed, np.maximum(v_at - c.target_speed, 0.0), 0.0)
+        out["braking_effort"] = self.last_effort.copy()
+        out["target_passed"] = passed.copy()
+        out["target_met"] = passed & (excess == 0.0)
+        out["speed_at_target"] = v_at
+        out["target_speed_excess"] = excess
+
+
+class BrakingEnv(VBIEnv):
+    """Brake a fast truck to a target speed by a point on the bridge.
+
+    **Scenario.** The truck's front axle starts ``approach_length`` (30 m) before the deck at a
+    speed drawn uniformly from ``initial_speed_range`` ([18, 24] m/s, 65-86 km/h; drawn after
+    the road; ``speed`` fixes it) and must be at or below ``target_speed`` (8 m/s) when its
+    front axle reaches ``target_position`` (default the deck end, 46.1 m). Full braking
+    (5 m/s^2) from 24 m/s needs 51 m, more than the deck alone, so the policy must decide how
+    much to brake on the approach (gentle for the bridge, slow) and how much on the deck.
+    Braking on the deck matters for the bridge: the deceleration transfers load to the front
+    axle (dF = m a h_cg / wheelbase, MODEL.md Sec. 2: 42 kN, +78 % of the front axle's static
+    load at 5 m/s^2), its onset and release excite the truck's bounce and the bridge, and the
+    speed profile on the deck sets the dynamic amplification. Different braking policies thus
+    give different DAFs (tests/envs/test_braking.py shows it for constant efforts).
+
+    **Action**: ``Box(-1, 1, (1,))`` -> braking effort e = (u + 1) / 2 in [0, 1] (u = -1: no
+    braking, coasting at constant speed; u = +1: full braking) -> deceleration
+    e x ``max_deceleration`` (5 m/s^2 = 0.51 g). Out-of-range actions are clipped; NaN/inf or a
+    wrong shape raise ``ValueError``. The deceleration is reduced where needed so the speed
+    stays >= ``min_speed`` (2 m/s), which also guarantees that every episode ends.
+
+    **Observation**: as ``vbi/Crossing-v0`` (:mod:`vbi_env.envs.base`).
+
+    **Reward** (dimensionless; every term in ``info["reward_<name>"]``), with D the distance
+    from the start to the exit, T_ref = D / ``target_speed``: ``progress``, ``time``,
+    ``daf`` and ``comfort`` exactly as ``vbi/SpeedControl-v0`` (weights 1, 1, 10, 1), plus
+    ``target`` = -``target_weight`` (10) x max(v_t - v_target, 0) / v_target once, on the
+    step in which the front axle passes the target position at speed v_t (computed exactly
+    within the step).
+
+    **Episode end**: as ``vbi/SpeedControl-v0``.
+
+    **info**: the ``vbi/SpeedControl-v0`` entries plus ``braking_effort`` (requested, [0, 1]),
+    ``target_passed``, ``target_met``, ``speed_at_target`` (m/s; the current speed until the
+    target is passed) and ``target_speed_excess`` (m/s).
+
+    **Config**: the ``vbi/Crossing-v0`` keys (here ``road`` = ``"A"``, ``speed`` = None,
+    ``approach_length`` = 30 m) plus ``initial_speed_range``, ``min_speed``, ``target_speed``
+    (m/s), ``target_position`` (m or None), ``max_deceleration`` (m/s^2), ``progress_weight``,
+    ``time_weight``, ``daf_weight``, ``comfort_weight``, ``target_weight``.
+    """
+
+    task_class = BrakingTask

@@ -1,0 +1,58 @@
+"""``vbi/Crossing-v0``: one fixed-speed crossing of the bridge, no control."""
+
+from __future__ import annotations
+
+from vbi_env.envs.base import BatchedTask, VBIEnv
+from vbi_env.envs.config import CrossingConfig
+
+__all__ = ["CrossingEnv", "CrossingTask"]
+
+
+class CrossingTask(BatchedTask):
+    """The fixed-speed crossing (see :class:`BatchedTask`)."""
+
+    config_class = CrossingConfig
+
+
+class CrossingEnv(VBIEnv):
+    """A truck crossing the bridge at constant speed: Monte Carlo impact-factor rollouts.
+
+    Each episode draws a road profile from the env's seeded generator (exactly the profile
+    ``vbi_env.simulate(..., seeds=[s])`` uses for seed s) and runs the crossing of
+    :func:`vbi_env.simulate` one ``decision_interval`` at a time, so the final ``info["daf"]``
+    equals ``simulate(...).daf[0]`` for the same seed and config.
+
+    **Action**: ``Discrete(1)``; the only action, 0, is a no-op (``None`` is accepted too).
+    Anything else raises ``ValueError``.
+
+    **Observation**: float32 ``Box(-inf, inf, (2 n_mon + 2 n_v + 2,))``: deck deflection at
+    the ``n_mon`` monitored points / ``deflection_scale``, their deflection rates /
+    (``deflection_scale`` 2 pi f1), the ``n_v`` vehicle DOF displacements / 0.01 m and
+    velocities / 0.1 m/s (per axle: body, then axle mass), the front-axle position / deck
+    length and the speed / 10 m/s (:mod:`vbi_env.envs.base`). ``deflection_scale`` is the
+    largest static deflection at the monitored points along the path (15.2 mm by default).
+    ``observation_names`` names every entry.
+
+    **Reward**: 0 (no task; use ``info``).
+
+    **Episode end**: terminates when the last axle has left the deck and ``tail_time`` (s) has
+    passed; the last step is shortened so it ends exactly there. No truncation unless
+    ``max_episode_time`` (s) is set. Default: 0.1 s per step, 52 steps at 10 m/s.
+
+    **info** (every step): ``time`` (s), ``position`` (front axle, m, 0 at the entrance),
+    ``speed`` (m/s), ``daf`` (running R_D / R_S at the primary monitored point; 1.0 until the
+    truck's static response at that point is non-zero), ``im`` = daf - 1,
+    ``max_dynamic_deflection`` / ``max_static_deflection`` (m, primary point), ``lift_off``,
+    ``daf_monitors`` (running DAF at every monitored point), ``max_body_acceleration`` (m/s^2,
+    per axle, so far) and ``min_contact_force`` (N, per axle, so far). On the terminal step
+    these are the crossing's final values.
+
+    **Config** (``gymnasium.make`` keywords; :meth:`default_config` lists the defaults):
+    ``bridge``, ``vehicle``, ``road``, ``speed`` (m/s, 10), ``approach_length`` (m, 0),
+    ``tail_time`` (s, 0), ``monitor`` (m), ``decision_interval`` (s, 0.1, a multiple of
+    ``dt``), ``max_episode_time`` (s, None) and the solver keys ``dt``, ``integrator``,
+    ``modes``, ``modal_cutoff``, ``static_correction``, ``interaction``, ``initial_state``,
+    ``contact``, ``rk_rtol``, ``rk_atol``.
+    """
+
+    task_class = CrossingTask

@@ -1,0 +1,111 @@
+"""``vbi/SpeedControl-v0``: choose the truck's longitudinal acceleration while crossing."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from vbi_env.envs.base import ControlTask, VBIEnv
+from vbi_env.envs.config import SpeedControlConfig
+
+__all__ = ["SpeedControlEnv", "SpeedControlTask", "speed_excess_integral"]
+
+
+def speed_excess_integral(
+    v0: np.ndarray, v1: np.ndarray, limit: float, duration: np.ndarray
+) -> np.ndarray:
+    """Integral over a step of max(v - limit, 0) (m) for a speed linear from v0 to v1 (m/s)."""
+    e0 = v0 - limit
+    e1 = v1 - limit
+    both = (e0 >= 0) & (e1 >= 0)
+    change = np.abs(e1 - e0)
+    peak = np.maximum(np.maximum(e0, e1), 0.0)
+    part = np.divide(peak * peak, 2.0 * change, out=np.zeros_like(peak), where=change > 0)
+    out = np.where(both, 0.5 * (e0 + e1), part)
+    return out * duration
+
+
+class SpeedControlTask(ControlTask):
+    """Acceleration command -> kinematics, plus the speed-limit penalty."""
+
+    config_class = SpeedControlConfig
+    reward_names: ClassVar[tuple[str, ...]] = (*ControlTask.reward_names, "speed_limit")
+
+    def _speed_bounds(self):
+        return self.config.min_speed, self.config.max_speed
+
+    def command(self, values, speed):
+        c = self.config
+        lo, hi = -c.max_deceleration, c.max_acceleration
+        cmd = lo + 0.5 * (values + 1.0) * (hi - lo)
+        return cmd, self._clip_to_speeds(cmd, speed)
+
+    def render_state(self, row):
+        state = super().render_state(row)
+        state["note"] = (
+            f"\nspeed limit {self.config.speed_limit:.1f} m/s, "
+            f"acceleration {self.last_accel[row]:+.2f} m/s^2"
+        )
+        return state
+
+    def _task_terms(self, t, duration):
+        c = self.config
+        excess = speed_excess_integral(t.v0, t.v1, c.speed_limit, duration)
+        return {
+            "speed_limit": -c.speed_limit_weight * excess / (c.speed_limit * self.reference_time)
+        }
+
+
+class SpeedControlEnv(VBIEnv):
+    """Drive the truck over the bridge quickly, gently on the bridge and within the limit.
+
+    The truck starts with its front axle ``approach_length`` (50 m) before the deck at a speed
+    drawn uniformly from ``initial_speed_range`` ([8, 16] m/s; drawn after the road from the
+    env's generator; ``speed`` fixes it instead) and is driven by a longitudinal acceleration
+    held over each ``decision_interval`` (0.1 s). Accelerating or braking transfers load between
+    the axles (MODEL.md Sec. 2) and excites truck and bridge.
+
+    **Action**: ``Box(-1, 1, (1,))``, mapped linearly onto the acceleration command
+    a_cmd = -a_dec + (u + 1) / 2 (a_acc + a_dec) with a_dec = ``max_deceleration`` (3 m/s^2)
+    and a_acc = ``max_acceleration`` (1.5 m/s^2): u = -1 brakes at 3 m/s^2, u = +1 accelerates
+    at 1.5 m/s^2, u = 1/3 coasts, u = 0 is -0.75 m/s^2. Out-of-range actions are clipped to
+    [-1, 1]; NaN/inf or a wrong shape raise ``ValueError``. The command is then clipped so the
+    speed stays within [``min_speed``, ``max_speed``] = [2, 25] m/s over the step
+    (``info["acceleration"]`` is the applied value, ``info["acceleration_command"]`` the
+    requested one).
+
+    **Observation**: as ``vbi/Crossing-v0`` (float32; deck deflections and rates at the
+    monitored points, vehicle DOF displacements and velocities, position, speed, each scaled
+    to order one; :mod:`vbi_env.envs.base`).
+
+    **Reward** (dimensionless; every term in ``info["reward_<name>"]``), with D the distance
+    from the start to the exit (m), T_ref = D / ``speed_limit`` (s), dt_s the step's length:
+
+    - ``progress`` = ``progress_weight`` (1) x distance travelled before the exit / D;
+    - ``time`` = -``time_weight`` (1) x time before the exit / T_ref;
+    - ``daf`` = -``daf_weight`` (10) x growth of IM_ref = max over the monitored points of
+      max(R_D / R_S_ref - 1, 0), R_S_ref being the complete crossing's static deflection
+      (the sum over an episode is -10 x the final governing impact factor);
+    - ``comfort`` = -``comfort_weight`` (1) x dt_s / T_ref x mean over axles of the step's
+      largest |body acceleration| / g;
+    - ``speed_limit`` = -``speed_limit_weight`` (5) x integral of max(v - v_lim, 0) dt /
+      (v_lim T_ref), v_lim = ``speed_limit`` (50 km/h = 13.89 m/s).
+
+    **Episode end**: terminates when the last axle has left the deck plus ``tail_time`` (the
+    last step is shortened to end exactly there); speeds >= ``min_speed`` > 0 guarantee it.
+    Truncates at ``max_episode_time`` (s) if set, or on a numerical failure
+    (``info["numerical_error"]``, the observation stays the last finite one).
+
+    **info**: the ``vbi/Crossing-v0`` entries plus the reward terms, ``acceleration`` and
+    ``acceleration_command`` (m/s^2), ``horizontal_force`` (N, = m a) and ``load_transfer``
+    (N, change of the front axle's load).
+
+    **Config**: the ``vbi/Crossing-v0`` keys (here ``road`` = ``"A"``, ``speed`` = None,
+    ``approach_length`` = 50 m) plus ``initial_speed_range``, ``min_speed``, ``max_speed``,
+    ``speed_limit`` (m/s), ``max_acceleration``, ``max_deceleration`` (m/s^2),
+    ``progress_weight``, ``time_weight``, ``daf_weight``, ``comfort_weight``,
+    ``speed_limit_weight``.
+    """
+
+    task_class = SpeedControlTask

@@ -1,0 +1,268 @@
+"""Native numpy-batched vector environments: N episodes on ONE batched simulator.
+
+``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", **config)``
+builds these. Sub-env i runs exactly the code of the single env (a batch-1
+:class:`~vbi_env.envs.base.BatchedTask`) on row i of a batch-N one, so with seeds s, s+1, ...
+sub-env i reproduces a single env seeded with s+i (to floating-point rounding: a batch whose
+kinematics differ takes the core's per-crossing path instead of the shared one; with
+``integrator="rk-merson"`` the adaptive step is shared by the batch, so to the RK tolerances).
+
+Autoreset: ``autoreset_mode`` = ``"NextStep"`` (Gymnasium's default: the step after an episode
+ends resets that sub-env, ignoring its action, with reward 0 and no termination),
+``"SameStep"`` (the ending step returns the new episode's first observation and info, and puts
+the last ones in ``info["final_obs"]`` / ``info["final_info"]``) or ``"Disabled"`` (reset
+sub-envs with ``reset(options={"reset_mask": mask})``). ``info`` is a dict of arrays with
+``_key`` masks, as Gymnasium's vector envs.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from vbi_env.config import fail
+from vbi_env.envs.base import BatchedTask, StepOutput, check_options
+from vbi_env.envs.braking import BrakingTask
+from vbi_env.envs.crossing import CrossingTask
+from vbi_env.envs.speed_control import SpeedControlTask
+
+__all__ = ["BrakingVectorEnv", "CrossingVectorEnv", "SpeedControlVectorEnv", "VBIVectorEnv"]
+
+
+class VBIVectorEnv(VectorEnv):
+    """Base of the native vector envs (see the module docstring).
+
+    Keyword arguments: ``num_envs``, ``autoreset_mode`` (an :class:`AutoresetMode` or its
+    value), ``max_episode_steps`` (truncate after this many steps, None: no limit),
+    ``render_mode`` (None or ``"rgb_array"``: ``render()`` returns one frame per sub-env) and
+    the config keys of the id.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+    task_class: ClassVar[type[BatchedTask]] = BatchedTask
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        **config: Any,
+    ):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            fail("num_envs", num_envs, "must be an integer >= 1")
+        if num_envs < 1:
+            fail("num_envs", num_envs, "must be an integer >= 1")
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            fail(
+                "autoreset_mode",
+                autoreset_mode,
+                f"must be one of {', '.join(repr(m.value) for m in AutoresetMode)}",
+            )
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, int | np.integer)
+            or max_episode_steps < 1
+        ):
+            fail("max_episode_steps", max_episode_steps, "must be None or an integer >= 1")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            fail("render_mode", render_mode, "must be None or 'rgb_array'")
+        self.num_envs = int(num_envs)
+        self.autoreset_mode = mode
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.config = self.task_class.config_class.from_kwargs(**config)
+        self.task = self.task_class(self.config, self.num_envs)
+        self.metadata = {
+            **type(self).metadata,
+            "autoreset_mode": mode,
+            "render_fps": max(1, round(1.0 / self.config.decision_interval)),
+        }
+        self.single_action_space = self.task.single_action_space()
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_observation_space = self.task.single_observation_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
+        self._seeds: list[int | None] = [None] * self.num_envs
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._episode_steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._renderer = None
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return cls.task_class.config_class.default_config()
+
+    # ------------------------------------------------------------------ seeding
+    @property
+    def np_random(self) -> tuple[np.random.Generator, ...]:
+        """The sub-envs' generators (created from random entropy where never seeded)."""
+        for i, rng in enumerate(self._rngs):
+            if rng is None:
+                self._rngs[i], self._seeds[i] = seeding.np_random()
+        return tuple(self._rngs)
+
+    @property
+    def np_random_seed(self) -> tuple[int | None, ...]:
+        """The seed each sub-env's generator was last created from."""
+        self.np_random  # noqa: B018  (creates missing generators)
+        return tuple(self._seeds)
+
+    def _seed_rows(self, seed, rows: np.ndarray) -> None:
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(
+                    f"seed = {seed!r} is not allowed: a list of seeds needs num_envs = "
+                    f"{self.num_envs} entries"
+                )
+        for i in rows:
+            if seeds[i] is not None:
+                self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
+            elif self._rngs[i] is None:
+                self._rngs[i], self._seeds[i] = seeding.np_random()
+
+    # ------------------------------------------------------------------ reset / step
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+        """Reset every sub-env (or those of ``options["reset_mask"]``).
+
+        ``seed``: None, an int s (sub-env i gets s + i) or a list of N ints/None.
+        """
+        mask = None
+        check_options(options, ("reset_mask",))
+        if options is not None and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(
+                    f"options['reset_mask'] = {options['reset_mask']!r} is not allowed: "
+                    f"must be a bool array of shape ({self.num_envs},) with a True value"
+                )
+        rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        self._seed_rows(seed, rows)
+        rngs = [self._rngs[i] for i in rows]
+        self.task.reset(rngs, index=None if mask is None else rows)
+        self._autoreset[rows] = False
+        self._episode_steps[rows] = 0
+        info = self.task.reset_info()
+        present = np.zeros(self.num_envs, dtype=bool)
+        present[rows] = True
+        return self.task.observation(), _vector_info(info, present)
+
+    def step(self, actions):
+        values = self.task.parse_actions(actions)
+        task = self.task
+        frozen = None
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
+            rows = np.flatnonzero(self._autoreset)
+            task.reset([self._rngs[i] for i in rows], index=rows)
+            self._episode_steps[rows] = 0
+            frozen = self._autoreset.copy()
+        # the reset rows stay put and report their fresh episode (reward terms 0)
+        out: StepOutput = task.step(values, frozen)
+        if frozen is None:
+            frozen = np.zeros(self.num_envs, dtype=bool)
+        moved = ~frozen
+        self._episode_steps[moved] += 1
+        terminated, truncated = out.terminated, out.truncated
+        if self.max_episode_steps is not None:
+            truncated |= (self._episode_steps >= self.max_episode_steps) & moved & ~terminated
+        done = terminated | truncated
+        info = _vector_info(out.info, np.ones(self.num_envs, dtype=bool))
+        if out.failed.any():
+            errors = np.full(self.num_envs, None, dtype=object)
+            for i, msg in out.errors.items():
+                errors[i] = msg
+            info["numerical_error"] = errors
+            info["_numerical_error"] = out.failed.copy()
+        obs = out.observation
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            rows = np.flatnonzero(done)
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in rows:
+                final_obs[i] = obs[i].copy()
+            final_info = {key: value for key, value in info.items() if not key.startswith("_")}
+            final_info = _vector_info(final_info, done)
+            if "numerical_error" in final_info:
+                final_info["_numerical_error"] &= out.failed
+            task.reset([self._rngs[i] for i in rows], index=rows)
+            self._episode_steps[rows] = 0
+            fresh_obs = task.observation()
+            fresh = task.reset_info()
+            obs[rows] = fresh_obs[rows]
+            for key, value in fresh.items():
+                info[key][rows] = value[rows]
+            if "numerical_error" in info:
+                info["numerical_error"][rows] = None
+                info["_numerical_error"][rows] = False
+            info["final_obs"] = final_obs
+            info["_final_obs"] = done.copy()
+            info["final_info"] = final_info
+            info["_final_info"] = done.copy()
+            self._autoreset[:] = False
+        else:
+            self._autoreset = done.copy()
+        return obs, out.reward.copy(), terminated.copy(), truncated.copy(), info
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; make the vector env with "
+                'render_mode="rgb_array"'
+            )
+            return None
+        from vbi_env.envs.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.task, title=self.config.env_id)
+        return tuple(self._renderer.frame(self.task.render_state(i)) for i in range(self.num_envs))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+
+def _vector_info(info: dict[str, np.ndarray], present: np.ndarray) -> dict[str, Any]:
+    """Gymnasium's vector info layout: each array with a ``_key`` mask of the sub-envs."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        out[key] = np.array(value)
+        out[f"_{key}"] = present.copy()
+    return out
+
+
+class CrossingVectorEnv(VBIVectorEnv):
+    """Native vector env of ``vbi/Crossing-v0`` (fixed-speed crossings, lock-step batch)."""
+
+    task_class = CrossingTask
+
+
+class SpeedControlVectorEnv(VBIVectorEnv):
+    """Native vector env of ``vbi/SpeedControl-v0``."""
+
+    task_class = SpeedControlTask
+
+
+class BrakingVectorEnv(VBIVectorEnv):
+    """Native vector env of ``vbi/Braking-v0``."""
+
+    task_class = BrakingTask
