@@ -1,0 +1,219 @@
+"""``vbi-study``: the Monte Carlo impact-factor study from the command line.
+
+    vbi-study --preset paper-table3 --quick --out results/quick
+    vbi-study --preset paper-table3 --convention all --out results/table3
+    vbi-study --config examples/paper_table3.toml --speed 10 --speed 36kmh --out results/v
+    vbi-study --out results/table3 --resume          # continue (config from study.json)
+
+Settings apply in this order: the preset (default ``paper-table3``), the ``--config`` file,
+``--quick``, then the other flags. Exit status: 0 on success, 2 on bad input (unknown preset,
+convention or config key, non-positive counts or speeds, an ``--out`` that holds another
+study), 130 when interrupted (finished crossings are kept; rerun with ``--resume``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["build_parser", "config_from_args", "main"]
+
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="vbi-study",
+        description=(
+            "Monte Carlo impact-factor study (the paper's Table 3) through vector rollouts of "
+            "vbi/Crossing-v0."
+        ),
+        epilog=(
+            "Speeds: m/s by default; '36kmh', '10 km/h' or '10m/s' are accepted, and "
+            "--field-speeds adds the paper's field-test speeds 10, 20, 30, 40 km/h. "
+            "Levels: G_d(n0) = the paper's S_r in m^3 (e.g. 512e-6), 'smooth' or an ISO class "
+            "letter A..H (geometric mean). Outputs in --out: study.json, runs.csv, summary.csv, "
+            "fig*.png, report.md. Running the same study into the same --out again recomputes "
+            "it (same numbers); --resume keeps its finished crossings and computes the rest; "
+            "an --out holding a different study is refused (exit 2)."
+        ),
+    )
+    g = p.add_argument_group("study")
+    g.add_argument("--preset", help="study preset (default paper-table3; --list-presets)")
+    g.add_argument("--config", metavar="FILE.toml", help="study TOML ([study] and [env] tables)")
+    g.add_argument("--quick", action="store_true", help="small version: 10 profiles per cell")
+    g.add_argument(
+        "--convention",
+        action="append",
+        metavar="NAME",
+        help="road convention: iso, paper-literal, paper-angular or all (repeatable)",
+    )
+    g.add_argument("--profiles", metavar="N", help="road profiles per level (seeds seed..seed+N-1)")
+    g.add_argument("--speed", action="append", metavar="V", help="speed, m/s (repeatable)")
+    g.add_argument(
+        "--field-speeds", action="store_true", help="add the field-test speeds 10/20/30/40 km/h"
+    )
+    g.add_argument("--level", action="append", metavar="GD", help="roughness level (repeatable)")
+    g.add_argument("--seed", metavar="S", help="seed of profile 0 (default 0)")
+    g.add_argument("--chunk-size", metavar="N", help="crossings per vector-env rollout")
+    r = p.add_argument_group("running")
+    r.add_argument("--out", metavar="DIR", help="output folder (default: print only)")
+    r.add_argument("--resume", action="store_true", help="continue the study in --out")
+    r.add_argument("--workers", metavar="N", help="run on a local Dask cluster of N workers")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument(
+        "--no-figures", action="store_true", help="no PNG figures (report.md is still written)"
+    )
+    r.add_argument(
+        "--threads",
+        metavar="N",
+        default="1",
+        help="BLAS threads per process (default 1; 0: the library's default)",
+    )
+    p.add_argument("--list-presets", action="store_true", help="list the presets and exit")
+    return p
+
+
+_CONFIG_FLAGS = (
+    "preset",
+    "config",
+    "convention",
+    "profiles",
+    "speed",
+    "level",
+    "seed",
+    "chunk_size",
+)
+
+
+def _int(name: str, text: str, low: int) -> int:
+    from vbi_env.config import check_int, fail
+
+    try:
+        value = int(text)
+    except ValueError:
+        fail(f"--{name.replace('_', '-')}", text, f"must be an integer >= {low}")
+    return check_int(f"--{name.replace('_', '-')}", value, low=low)
+
+
+def config_from_args(args: argparse.Namespace):
+    """The StudyConfig the arguments describe (raises ConfigError on bad input); None when
+    ``--resume`` is given without any config option (the study in ``--out`` is continued)."""
+    from vbi_env.study.config import (
+        FIELD_SPEEDS,
+        StudyConfig,
+        _check_level,
+        parse_speed,
+    )
+
+    given = any(getattr(args, k) is not None for k in _CONFIG_FLAGS)
+    if args.resume and not given and not args.quick and not args.field_speeds:
+        return None
+    data: dict[str, Any] = {"study": {}, "env": {}}
+    if args.config is not None:
+        from vbi_env.study.config import load_config
+
+        base = load_config(args.config)  # validates the file on its own
+        data = base.to_dict()
+        if args.preset is not None:  # the preset is the base, the file's tables override it
+            data = {"study": {"preset": args.preset, **data["study"]}, "env": data["env"]}
+            data = StudyConfig.from_dict(data, path=Path(args.config).name).to_dict()
+    elif args.preset is not None:
+        data["study"]["preset"] = args.preset
+    else:
+        data["study"]["preset"] = "paper-table3"
+    cfg = StudyConfig.from_dict(data, path="config")
+    if args.quick:
+        cfg = cfg.quick()
+    changes: dict[str, Any] = {}
+    if args.convention:
+        changes["conventions"] = list(args.convention)
+    if args.profiles is not None:
+        changes["profiles"] = _int("profiles", args.profiles, 1)
+    speeds = [parse_speed(v, "--speed") for v in args.speed or []]
+    if args.field_speeds:
+        speeds += [v for v in FIELD_SPEEDS if v not in speeds]
+    if speeds:
+        changes["speeds"] = speeds
+    if args.level:
+        levels = []
+        for text in args.level:
+            try:
+                value: Any = float(text)
+            except ValueError:
+                value = text
+            levels.append(_check_level("--level", value))
+        changes["levels"] = levels
+    if args.seed is not None:
+        changes["seed"] = _int("seed", args.seed, 0)
+    if args.chunk_size is not None:
+        changes["chunk_size"] = _int("chunk_size", args.chunk_size, 1)
+    return cfg.replace(**changes) if changes else cfg
+
+
+def _list_presets() -> str:
+    from vbi_env.study.config import PRESETS
+
+    return "\n".join(f"{name:<26}{p['study']['description']}" for name, p in PRESETS.items())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``vbi-study``; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return int(exc.code or 0)
+    if args.list_presets:
+        print(_list_presets())
+        return EXIT_OK
+
+    from vbi_env.config import ConfigError
+
+    def usage_error(msg: str) -> int:
+        print(f"vbi-study: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+
+    try:
+        config = config_from_args(args)
+        threads = _int("threads", args.threads, 0)
+        workers = None if args.workers is None else _int("workers", args.workers, 1)
+        if args.resume and args.out is None:
+            return usage_error("--resume needs --out DIR (the folder of the study to continue)")
+        if config is None and not (Path(args.out) / "study.json").exists():
+            return usage_error(
+                f"--resume without a config needs an existing study in --out {args.out!r} "
+                "(no study.json there); give --preset/--config to start one"
+            )
+        from vbi_env.study.runner import run_study
+
+        result = run_study(
+            config,
+            out=args.out,
+            resume=args.resume,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            figures=not args.no_figures,
+            threads=threads or None,
+        )
+    except ConfigError as err:
+        return usage_error(str(err))
+    except KeyboardInterrupt:
+        where = f" in {args.out}; continue with --resume" if args.out else ""
+        print(f"\nvbi-study: interrupted; finished crossings are kept{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(result.table())
+    done = f"{result.computed} computed"
+    if result.reused:
+        done += f", {result.reused} reused from {args.out}"
+    print(f"{len(result.runs)} crossings ({done}) in {result.elapsed:.2f} s", end="")
+    print(f"; results in {args.out}/" if args.out else " (no --out: nothing written)")
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,624 @@
+"""Configuration of the Monte Carlo impact-factor study: :class:`StudyConfig`, presets, TOML.
+
+A study is a grid of roughness levels x road conventions x speeds, each cell run with the same
+``profiles`` road profiles (common random numbers: profile j of every cell uses seed
+``seed + j``, so the phases of the harmonics are the same at every roughness level and in every
+convention, and only their amplitudes change). Everything else is a ``vbi/Crossing-v0`` config
+(the ``env`` table): bridge, vehicle, road template (harmonics, band, waviness, patch length),
+approach length, solver, monitors, ... (``docs/envs.md``).
+
+TOML layout (``examples/paper_table3.toml`` documents every key)::
+
+    [study]
+    preset = "paper-table3"        # optional: start from a preset, override below
+    levels = [0, 32e-6, 128e-6]    # G_d(n0) or the paper's S_r (m^3); "smooth" or "A".."H" too
+    conventions = ["iso"]          # or "all"
+    speeds = [10.0]                # m/s; strings such as "10 km/h" are accepted
+    profiles = 100
+    seed = 0
+
+    [env]                          # any vbi/Crossing-v0 key except speed and road gd/convention
+    approach_length = 0.0
+    [env.road]
+    harmonics = 1000
+
+Study defaults that differ from the env's: ``decision_interval`` = 256 dt (the core's own
+chunk length, where the batched loop is fastest) and ``backend = "numpy"`` (see
+:data:`STUDY_BACKEND`); both can be set in ``[env]``.
+
+Validation uses the package's primitives (:mod:`vbi_env.config`): a bad value raises
+:class:`~vbi_env.config.ConfigError` naming the field, the value and what is allowed; an
+unknown key names the nearest valid one.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vbi_env.config import (
+    ROAD_CLASSES,
+    ConfigError,
+    check_choice,
+    check_int,
+    check_keys,
+    check_positive,
+    check_real,
+    check_sequence,
+    fail,
+)
+from vbi_env.config import ROAD_CONVENTIONS as _ROAD_CONVENTIONS
+
+__all__ = [
+    "CONVENTIONS",
+    "FIELD_SPEEDS",
+    "PAPER_LEVELS",
+    "PRESETS",
+    "QUICK_PROFILES",
+    "STUDY_KEYS",
+    "StudyConfig",
+    "load_config",
+    "parse_speed",
+    "preset",
+    "road_class_of",
+]
+
+#: The road conventions of ``road.convention`` (MODEL.md Sec. 3); ``"all"`` expands to these.
+CONVENTIONS: tuple[str, ...] = tuple(_ROAD_CONVENTIONS)
+#: The paper's Table 3 roughness values S_r(Omega_0), m^3 (smooth, grades A..E upper limits).
+PAPER_LEVELS: tuple[float, ...] = (0.0, 32e-6, 128e-6, 512e-6, 2048e-6, 8192e-6)
+#: The field-test speeds of the paper (10, 20, 30, 40 km/h) in m/s.
+FIELD_SPEEDS: tuple[float, ...] = tuple(v / 3.6 for v in (10.0, 20.0, 30.0, 40.0))
+#: Profiles per cell of a ``--quick`` study.
+QUICK_PROFILES = 10
+#: Integrator steps per env ``step`` in study rollouts (decision_interval = this x dt): about
+#: the core's own chunk length, where the batched loop is fastest (scripts/bench_study.py).
+ROLLOUT_STEPS = 256
+#: Solver backend of study rollouts unless ``env.backend`` says otherwise: the batched numpy
+#: GEMM path (one GEMM per step for the whole chunk; what a lock-step Crossing-v0 batch uses
+#: at any size with "numpy"), so a study never waits for numba to compile its kernel on a
+#: fresh machine ("auto" would use the compiled kernel for chunks of <= 16 crossings).
+STUDY_BACKEND = "numpy"
+#: Version of the results layout (runs.csv/summary.csv columns); part of the study hash.
+FORMAT_VERSION = 1
+
+#: Keys of the ``[study]`` table.
+STUDY_KEYS: tuple[str, ...] = (
+    "preset",
+    "name",
+    "description",
+    "levels",
+    "conventions",
+    "speeds",
+    "profiles",
+    "seed",
+    "chunk_size",
+    "paper_reference",
+)
+#: env keys the study sets per cell (not allowed in ``[env]``).
+_CELL_ENV_KEYS = ("speed",)
+_CELL_ROAD_KEYS = ("gd", "class", "class_value", "convention")
+#: env keys a study cannot use (every crossing must run to its end).
+_FORBIDDEN_ENV_KEYS = ("max_episode_time",)
+
+
+def _crossing_defaults() -> dict[str, Any]:
+    from vbi_env.envs.config import CrossingConfig
+
+    return CrossingConfig.default_config()
+
+
+def _road_template_keys() -> list[str]:
+    from vbi_env.config import RoadConfig
+
+    keys = [f.metadata.get("key", f.name) for f in dataclasses.fields(RoadConfig)]
+    return [k for k in keys if k not in _CELL_ROAD_KEYS]
+
+
+# ---------------------------------------------------------------------------------------------
+# small parsers
+# ---------------------------------------------------------------------------------------------
+
+_SPEED_RE = re.compile(
+    r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(km/?h|kph|m/?s)?\s*$", re.IGNORECASE
+)
+
+
+def parse_speed(value: Any, path: str = "speed") -> float:
+    """A speed in m/s from a number (m/s) or a string such as ``"10"``, ``"10 m/s"``,
+    ``"36kmh"`` or ``"40 km/h"``; must be > 0."""
+    if isinstance(value, str):
+        match = _SPEED_RE.match(value)
+        if not match:
+            fail(path, value, "must be a positive speed in m/s, e.g. 10, '10 m/s' or '36 km/h'")
+        number = float(match.group(1))
+        unit = (match.group(2) or "m/s").lower().replace("/", "")
+        value = number / 3.6 if unit in ("kmh", "kph") else number
+    return check_positive(path, value, "m/s")
+
+
+def road_class_of(gd: float) -> str:
+    """The ISO 8608 class label of a G_d(n0) value (m^3): ``"smooth"`` for 0, else the class
+    whose range (lower, upper] holds it (the paper's Table 3 calls its class upper limits
+    32, 128, ... x 1e-6 grades A, B, ...); ``">H"`` above class H."""
+    if gd == 0.0:
+        return "smooth"
+    for letter, mean in ROAD_CLASSES.items():
+        if gd <= 2.0 * mean * (1 + 1e-12):
+            return letter
+    return ">H"
+
+
+def _check_level(path: str, value: Any) -> float:
+    if isinstance(value, str):
+        key = value.strip()
+        if key.lower() == "smooth":
+            return 0.0
+        if key.upper() in ROAD_CLASSES:
+            return ROAD_CLASSES[key.upper()]
+        fail(
+            path,
+            value,
+            "must be G_d(n0) in m^3 (>= 0; the paper's S_r), 'smooth' or an ISO class letter "
+            f"{', '.join(ROAD_CLASSES)} (geometric mean)",
+        )
+    return check_real(path, value, low=0.0, unit="m^3")
+
+
+def _unique(path: str, values: list[Any], what: str) -> None:
+    seen = set()
+    for v in values:
+        if v in seen:
+            fail(path, values, f"must not repeat a {what} ({v!r} appears twice)")
+        seen.add(v)
+
+
+def _canonical_json(data: Any) -> str:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# the study config
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=True)
+class StudyConfig:
+    """A Monte Carlo impact-factor study (immutable; build with :meth:`from_dict`,
+    :func:`preset` or :func:`load_config`).
+
+    ``levels``: roughness G_d(n0) values in m^3 (the paper's S_r; 0 = smooth road).
+    ``conventions``: road conventions (``"iso"``, ``"paper-literal"``, ``"paper-angular"``).
+    ``speeds``: constant truck speeds (m/s). ``profiles``: road profiles per cell; profile j
+    uses seed ``seed + j`` in every cell (common random numbers). ``chunk_size``: crossings per
+    vector-env rollout (None: up to 100 profiles of a cell per rollout); the unit of work of
+    resume and Dask. ``paper_reference``: put the paper's Table 3 beside our statistics.
+    ``env``: ``vbi/Crossing-v0`` config overrides (plain values, as in TOML).
+    """
+
+    name: str = "custom"
+    description: str = ""
+    levels: tuple[float, ...] = PAPER_LEVELS
+    conventions: tuple[str, ...] = ("iso",)
+    speeds: tuple[float, ...] = (10.0,)
+    profiles: int = 100
+    seed: int = 0
+    chunk_size: int | None = None
+    paper_reference: bool = True
+    env: Mapping[str, Any] = field(default_factory=dict)
+
+    __hash__ = None  # type: ignore[assignment]  (env is a dict)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], path: str = "config") -> StudyConfig:
+        """Build from ``{"study": {...}, "env": {...}}`` (the TOML layout) and validate."""
+        if not isinstance(data, Mapping):
+            fail(path, data, "expected a mapping with the tables 'study' and 'env'")
+        for key in data:
+            if key in ("study", "env"):
+                continue
+            if key in STUDY_KEYS:
+                raise ConfigError(f"key {key!r} in {path} belongs in the [study] table")
+            if key in _crossing_defaults():
+                raise ConfigError(f"key {key!r} in {path} belongs in the [env] table")
+        check_keys(data, ("study", "env"), path)
+        study = data.get("study", {})
+        env = data.get("env", {})
+        check_keys(study, STUDY_KEYS, f"{path}.study")
+        if not isinstance(env, Mapping):
+            fail(f"{path}.env", env, "expected a table (dict) of vbi/Crossing-v0 keys")
+        base: dict[str, Any] = {}
+        if "preset" in study:
+            base = _preset_data(study["preset"], f"{path}.study.preset")
+        merged_study = {**base.get("study", {}), **{k: v for k, v in study.items()}}
+        merged_study.pop("preset", None)
+        merged_env = _merge_env(base.get("env", {}), env)
+        return cls._build(merged_study, merged_env, path)
+
+    @classmethod
+    def _build(cls, study: Mapping[str, Any], env: Mapping[str, Any], path: str) -> StudyConfig:
+        p = f"{path}.study"
+        name = study.get("name", "custom")
+        if not isinstance(name, str) or not name.strip():
+            fail(f"{p}.name", name, "must be a non-empty string")
+        description = study.get("description", "")
+        if not isinstance(description, str):
+            fail(f"{p}.description", description, "must be a string")
+        levels_raw = study.get("levels", PAPER_LEVELS)
+        levels = tuple(
+            _check_level(f"{p}.levels[{i}]", v)
+            for i, v in enumerate(check_sequence(f"{p}.levels", levels_raw, min_len=1))
+        )
+        _unique(f"{p}.levels", list(levels), "level")
+        conv_raw = study.get("conventions", ("iso",))
+        if isinstance(conv_raw, str):
+            conv_raw = [conv_raw]
+        conv_list = check_sequence(f"{p}.conventions", conv_raw, min_len=1)
+        conventions: list[str] = []
+        for i, c in enumerate(conv_list):
+            if c == "all":
+                conventions.extend(x for x in CONVENTIONS if x not in conventions)
+            else:
+                check_choice(f"{p}.conventions[{i}]", c, (*CONVENTIONS, "all"))
+                if c not in conventions:
+                    conventions.append(c)
+        speeds_raw = study.get("speeds", (10.0,))
+        if isinstance(speeds_raw, int | float | str) and not isinstance(speeds_raw, bool):
+            speeds_raw = [speeds_raw]
+        speeds = tuple(
+            parse_speed(v, f"{p}.speeds[{i}]")
+            for i, v in enumerate(check_sequence(f"{p}.speeds", speeds_raw, min_len=1))
+        )
+        _unique(f"{p}.speeds", list(speeds), "speed")
+        profiles = check_int(f"{p}.profiles", study.get("profiles", 100), low=1)
+        seed = check_int(f"{p}.seed", study.get("seed", 0), low=0)
+        chunk = study.get("chunk_size")
+        chunk = None if chunk is None else check_int(f"{p}.chunk_size", chunk, low=1)
+        ref = study.get("paper_reference", True)
+        if not isinstance(ref, bool):
+            fail(f"{p}.paper_reference", ref, "must be true or false")
+        env = _check_env(env, f"{path}.env")
+        cfg = cls(
+            name=name.strip(),
+            description=description,
+            levels=levels,
+            conventions=tuple(conventions),
+            speeds=speeds,
+            profiles=profiles,
+            seed=seed,
+            chunk_size=chunk,
+            paper_reference=ref,
+            env=env,
+        )
+        cfg.validate_cells(path)
+        return cfg
+
+    def replace(self, **changes: Any) -> StudyConfig:
+        """A validated copy with ``changes`` (study keys, plain values; ``env`` is merged)."""
+        study = self.study_dict()
+        env = dict(self.env)
+        for key, value in changes.items():
+            if key == "env":
+                env = _merge_env(env, value)
+            else:
+                check_keys({key: value}, [k for k in STUDY_KEYS if k != "preset"], "study")
+                study[key] = value
+        return type(self)._build(study, env, "config")
+
+    def quick(self) -> StudyConfig:
+        """The quick version: at most :data:`QUICK_PROFILES` profiles per cell, ``-quick`` name."""
+        if self.name.endswith("-quick"):
+            return self.replace(profiles=min(self.profiles, QUICK_PROFILES))
+        if self.name in PRESETS and f"{self.name}-quick" in PRESETS:
+            desc = PRESETS[f"{self.name}-quick"]["study"]["description"]
+        else:
+            desc = f"{self.description} (quick: {QUICK_PROFILES} profiles per cell)".strip()
+        return self.replace(
+            profiles=min(self.profiles, QUICK_PROFILES), name=f"{self.name}-quick", description=desc
+        )
+
+    # ------------------------------------------------------------------ views
+    def study_dict(self) -> dict[str, Any]:
+        """The ``[study]`` table (plain values)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "levels": list(self.levels),
+            "conventions": list(self.conventions),
+            "speeds": list(self.speeds),
+            "profiles": self.profiles,
+            "seed": self.seed,
+            "chunk_size": self.chunk_size,
+            "paper_reference": self.paper_reference,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"study": ..., "env": ...}``: the config as given (``from_dict`` round-trips it)."""
+        study = self.study_dict()
+        if study["chunk_size"] is None:
+            del study["chunk_size"]
+        return {"study": study, "env": copy.deepcopy(dict(self.env))}
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """Seed of each profile (the same in every cell)."""
+        return tuple(range(self.seed, self.seed + self.profiles))
+
+    @property
+    def cells(self) -> list[tuple[str, int, float, int, float]]:
+        """(convention, level index, gd, speed index, speed) of every cell, in study order."""
+        return [
+            (c, i, gd, j, v)
+            for c in self.conventions
+            for i, gd in enumerate(self.levels)
+            for j, v in enumerate(self.speeds)
+        ]
+
+    @property
+    def n_crossings(self) -> int:
+        return len(self.cells) * self.profiles
+
+    @property
+    def dt(self) -> float:
+        return float(self.env.get("dt", _crossing_defaults()["dt"]))
+
+    def base_env(self) -> dict[str, Any]:
+        """The env overrides over the study's own defaults: ``decision_interval`` =
+        :data:`ROLLOUT_STEPS` x dt and ``backend`` = :data:`STUDY_BACKEND`."""
+        env = copy.deepcopy(dict(self.env))
+        env.setdefault("decision_interval", ROLLOUT_STEPS * self.dt)
+        env.setdefault("backend", STUDY_BACKEND)
+        return env
+
+    def env_kwargs(self, convention: str, gd: float, speed: float) -> dict[str, Any]:
+        """``gymnasium.make("vbi/Crossing-v0", **kwargs)`` keywords of one cell."""
+        env = self.base_env()
+        road = dict(env.pop("road", {}) or {})
+        road.update(gd=float(gd), convention=convention)
+        return {**env, "road": road, "speed": float(speed)}
+
+    def core_kwargs(self, convention: str, gd: float, speed: float) -> dict[str, Any]:
+        """``vbi_env.simulate(**kwargs, seeds=...)`` keywords of one cell (same crossings)."""
+        kw = self.env_kwargs(convention, gd, speed)
+        kw.pop("decision_interval", None)
+        return kw
+
+    def resolved_env(self) -> dict[str, Any]:
+        """Every env key with its value (defaults filled in) for a placeholder cell."""
+        from vbi_env.envs.config import CrossingConfig
+
+        kw = self.env_kwargs(self.conventions[0], 0.0, self.speeds[0])
+        out = CrossingConfig.from_kwargs(**kw).to_dict()
+        out.pop("speed", None)
+        road = out.get("road", {})
+        for key in _CELL_ROAD_KEYS:
+            road.pop(key, None)
+        return out
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What the results depend on: the study keys that change them and the resolved env."""
+        study = self.study_dict()
+        for key in ("name", "description", "paper_reference"):
+            study.pop(key)
+        return {"format": FORMAT_VERSION, "study": study, "env": self.resolved_env()}
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 (hex, 16 chars) of :meth:`fingerprint`: equal hashes, equal results."""
+        text = _canonical_json(self.fingerprint())
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def validate_cells(self, path: str = "config") -> None:
+        """Build every cell's env config (raises ConfigError before anything runs)."""
+        from vbi_env.envs.config import CrossingConfig
+
+        for conv, _, gd, _, v in self.cells:
+            try:
+                CrossingConfig.from_kwargs(**self.env_kwargs(conv, gd, v))
+            except ConfigError as err:
+                msg = str(err).replace("vbi/Crossing-v0", f"{path}.env")
+                raise ConfigError(msg) from None
+
+    def describe(self) -> str:
+        """One line: name, grid size and seeds."""
+        return (
+            f"{self.name}: {len(self.levels)} level(s) x {len(self.conventions)} convention(s) "
+            f"x {len(self.speeds)} speed(s) x {self.profiles} profile(s) = "
+            f"{self.n_crossings} crossings, seeds {self.seed}..{self.seed + self.profiles - 1}"
+        )
+
+
+def _merge_env(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """env overrides over a base; nested tables (``road``, ``bridge``, ``vehicle`` as dicts)
+    are merged one level deep."""
+    out = copy.deepcopy(dict(base))
+    if not isinstance(over, Mapping):
+        fail("env", over, "expected a table (dict) of vbi/Crossing-v0 keys")
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = {**out[key], **copy.deepcopy(dict(value))}
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _check_env(env: Mapping[str, Any], path: str) -> dict[str, Any]:
+    """The env overrides: known Crossing-v0 keys, minus those the study sets per cell."""
+    defaults = _crossing_defaults()
+    check_keys(env, list(defaults), path)
+    for key in _CELL_ENV_KEYS:
+        if key in env:
+            raise ConfigError(
+                f"{path}.{key} = {env[key]!r} is not allowed: the study sets the speed of each "
+                "cell; use study.speeds (m/s, or strings such as '10 km/h')"
+            )
+    for key in _FORBIDDEN_ENV_KEYS:
+        if key in env and env[key] is not None:
+            fail(f"{path}.{key}", env[key], "must not be set in a study (every crossing is run)")
+    road = env.get("road")
+    if road is not None:
+        if not isinstance(road, Mapping):
+            fail(
+                f"{path}.road",
+                road,
+                "must be a table of road template keys (harmonics, band, waviness, "
+                "patch_length); the roughness comes from study.levels",
+            )
+        for key in _CELL_ROAD_KEYS:
+            if key in road:
+                where = "study.conventions" if key == "convention" else "study.levels"
+                raise ConfigError(
+                    f"{path}.road.{key} = {road[key]!r} is not allowed: the study sets it per "
+                    f"cell; use {where}"
+                )
+        check_keys(road, _road_template_keys(), f"{path}.road")
+    return copy.deepcopy(dict(env))
+
+
+# ---------------------------------------------------------------------------------------------
+# presets
+# ---------------------------------------------------------------------------------------------
+
+#: Engine excitation of the calibrated preset (see docs/paper_reproduction.md): a force
+#: G_i sin(2 pi f t + phase) on each body mass with G_i proportional to the axle's static load
+#: and f the first bridge frequency; CALIBRATED_ENGINE_FACTOR (G_i / axle weight) is the one
+#: constant chosen so that the smooth-road 1+IM is the paper's 1.12.
+CALIBRATED_ENGINE_FREQUENCY = 4.41
+CALIBRATED_ENGINE_FACTOR = 0.0549
+_AXLE_WEIGHTS = (5460.0 * 9.81, 9770.0 * 9.81, 9770.0 * 9.81)
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper-table3": {
+        "study": {
+            "name": "paper-table3",
+            "description": (
+                "Paper Table 3: six roughness values S_r = 0, 32, 128, 512, 2048, 8192 x 1e-6 "
+                "m^3, 100 profiles each, 10 m/s, paper bridge (Rayleigh 2.7 %) and FOTON truck"
+            ),
+            "levels": list(PAPER_LEVELS),
+            "conventions": ["iso"],
+            "speeds": [10.0],
+            "profiles": 100,
+            "seed": 0,
+        },
+        "env": {},
+    },
+    "paper-table3-calibrated": {
+        "study": {
+            "name": "paper-table3-calibrated",
+            "description": (
+                "CALIBRATED variant of paper-table3: an engine excitation (not in the paper) "
+                f"of {CALIBRATED_ENGINE_FACTOR:g} x axle weight at "
+                f"{CALIBRATED_ENGINE_FREQUENCY:g} Hz, chosen so the smooth-road 1+IM is the "
+                "paper's 1.12"
+            ),
+            "levels": list(PAPER_LEVELS),
+            "conventions": ["iso"],
+            "speeds": [10.0],
+            "profiles": 100,
+            "seed": 0,
+        },
+        "env": {
+            "vehicle": {
+                "preset": "foton-dumper",
+                "engine": {
+                    "amplitude": [round(CALIBRATED_ENGINE_FACTOR * w, 1) for w in _AXLE_WEIGHTS],
+                    "frequency": CALIBRATED_ENGINE_FREQUENCY,
+                    "phase": 0.0,
+                },
+            }
+        },
+    },
+    "paper-field-speeds": {
+        "study": {
+            "name": "paper-field-speeds",
+            "description": (
+                "The paper's roughness values at its field-test speeds 10, 20, 30, 40 km/h"
+            ),
+            "levels": list(PAPER_LEVELS),
+            "conventions": ["iso"],
+            "speeds": list(FIELD_SPEEDS),
+            "profiles": 100,
+            "seed": 0,
+        },
+        "env": {},
+    },
+}
+PRESETS["paper-table3-quick"] = copy.deepcopy(PRESETS["paper-table3"])
+PRESETS["paper-table3-quick"]["study"].update(
+    name="paper-table3-quick",
+    profiles=QUICK_PROFILES,
+    description=(
+        f"Quick version of paper-table3: the six roughness values, {QUICK_PROFILES} profiles "
+        "each, 10 m/s, paper bridge and truck"
+    ),
+)
+
+
+def _preset_data(name: Any, path: str = "preset") -> dict[str, Any]:
+    if not isinstance(name, str) or name not in PRESETS:
+        near = difflib.get_close_matches(str(name), list(PRESETS), n=1, cutoff=0.4)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        fail(path, name, f"unknown study preset{hint}; valid presets: {', '.join(PRESETS)}")
+    return copy.deepcopy(PRESETS[name])
+
+
+def preset(name: str) -> StudyConfig:
+    """The :class:`StudyConfig` of a named preset (:data:`PRESETS`)."""
+    return StudyConfig.from_dict({"study": {"preset": name}}, path=f"preset {name!r}")
+
+
+def load_config(path: str | Path) -> StudyConfig:
+    """Read a study TOML file (``[study]`` and ``[env]`` tables) and validate it."""
+    p = Path(path)
+    try:
+        import tomllib  # Python >= 3.11
+    except ImportError:  # pragma: no cover - Python 3.10
+        import tomli as tomllib  # type: ignore[no-redef]
+    try:
+        text = p.read_bytes()
+    except OSError as err:
+        raise ConfigError(f"config = {str(p)!r} is not allowed: cannot read it ({err})") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ConfigError(f"config = {str(p)!r} is not valid TOML: {err}") from None
+    return StudyConfig.from_dict(data, path=p.name)
+
+
+def coerce_config(config: Any) -> StudyConfig:
+    """A StudyConfig from itself, a preset name, a TOML path or a ``{"study", "env"}`` dict."""
+    if isinstance(config, StudyConfig):
+        return config
+    if config is None:
+        return preset("paper-table3")
+    if isinstance(config, Path) or (isinstance(config, str) and config.endswith(".toml")):
+        return load_config(config)
+    if isinstance(config, str):
+        return preset(config)
+    if isinstance(config, Mapping):
+        return StudyConfig.from_dict(config)
+    fail("config", config, "must be a StudyConfig, a preset name, a .toml path or a dict")
+    raise AssertionError  # pragma: no cover
+
+
+def speed_label(speed: float) -> str:
+    """``"10 m/s"`` or, for a whole number of km/h, ``"2.78 m/s (10 km/h)"``."""
+    kmh = speed * 3.6
+    if abs(kmh - round(kmh)) < 1e-9 and abs(speed - round(speed)) > 1e-9:
+        return f"{speed:.3g} m/s ({round(kmh)} km/h)"
+    return f"{speed:g} m/s"
+
+
+def is_close(a: float, b: float) -> bool:
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15)

@@ -1,0 +1,78 @@
+"""Scale-out of a study on Dask (``vbi-env[dist]``); dask is imported only here, lazily.
+
+Each chunk of crossings (:func:`vbi_env.study.runner.compute_chunk`, one vector-env rollout)
+is one Dask task. ``workers=N`` starts a :class:`~distributed.LocalCluster` of N worker
+processes with one thread each; ``scheduler=ADDRESS`` connects to an existing cluster (its
+workers need vbi_env installed). Results come back to the calling process, which appends them
+to ``runs.csv`` as they complete; the chunks and their numbers are the same as in-process.
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from vbi_env.config import ConfigError
+
+__all__ = ["run_chunks"]
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ConfigError(
+            "workers/scheduler need Dask: pip install 'vbi-env[dist]' (dask[distributed])"
+        ) from None
+    return distributed
+
+
+def run_chunks(
+    specs: Sequence[dict[str, Any]],
+    on_result: Callable[[dict[str, Any]], Any],
+    workers: int | None = None,
+    scheduler: str | None = None,
+) -> None:
+    """Compute ``specs`` on Dask, calling ``on_result`` (in this process) as each completes.
+
+    An interruption (KeyboardInterrupt) cancels the outstanding tasks and closes a local
+    cluster; results already passed to ``on_result`` are kept by the caller.
+    """
+    distributed = _import_distributed()
+    from vbi_env.study.runner import compute_chunk
+
+    cluster = None
+    if scheduler is not None:
+        try:
+            client = distributed.Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise ConfigError(
+                f"scheduler = {scheduler!r} is not allowed: cannot connect ({err})"
+            ) from None
+    else:
+        cluster = distributed.LocalCluster(
+            n_workers=int(workers or 1),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # a free port for the HTTP endpoints (no clash)
+            silence_logs=logging.ERROR,
+        )
+        client = distributed.Client(cluster)
+    token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler must not reuse results
+    futures = []
+    try:
+        futures = [
+            client.submit(compute_chunk, spec, key=f"vbi-study-{token}-chunk-{spec['chunk']}")
+            for spec in specs
+        ]
+        for future in distributed.as_completed(futures):
+            on_result(future.result())
+    finally:
+        for future in futures:
+            if not future.done():
+                future.cancel()
+        client.close()
+        if cluster is not None:
+            cluster.close()

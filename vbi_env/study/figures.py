@@ -1,0 +1,313 @@
+"""Figures of a study, after the paper's (matplotlib's object API on Agg; imported lazily).
+
+- ``fig05_road_profiles.png`` (paper Fig. 5): road profiles of one level, and profile 0 at
+  every level (common random numbers: same phases, amplitudes x sqrt(G_d)).
+- ``fig07_deflections.png`` (Fig. 7): static and dynamic deflection histories at 1/4 and 1/2
+  of span 1, smooth road and one rough profile (``vbi_env.simulate`` with recorded histories:
+  a figure of single crossings; the statistics come from the env rollouts).
+- ``fig10_impact_factor.png`` (Fig. 10): 1+IM of every profile, one panel per level.
+- ``fig11_mean_impact_factor.png`` (Fig. 11): mean 1+IM against S_r with the fitted curve
+  mean = a + b sqrt(S_r) + c S_r, beside the paper's Table 3.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FIGURES", "fit_mean_curve", "make_figures"]
+
+#: File names of the figures, by paper figure.
+FIGURES: dict[str, str] = {
+    "fig5": "fig05_road_profiles.png",
+    "fig7": "fig07_deflections.png",
+    "fig10": "fig10_impact_factor.png",
+    "fig11": "fig11_mean_impact_factor.png",
+}
+_COLOURS = {"iso": "C0", "paper-literal": "C1", "paper-angular": "C2"}
+_DPI = 110
+
+
+def _figure(width: float, height: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=_DPI)  # margins set per figure (fast)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path: Path) -> Path:
+    # no timestamp in the metadata: the same study gives the same bytes
+    fig.savefig(path, metadata={"Software": None})
+    return path
+
+
+def fit_mean_curve(gd: np.ndarray, mean: np.ndarray) -> np.ndarray | None:
+    """Least-squares coefficients (a, b, c) of mean = a + b sqrt(x) + c x, x = S_r in
+    1e-6 m^3 (None with fewer than 3 levels). The sqrt term is the linear response to a road
+    amplitude ~ sqrt(S_r); the linear term bends it for the rough levels."""
+    x = np.asarray(gd, dtype=float) * 1e6
+    y = np.asarray(mean, dtype=float)
+    ok = np.isfinite(y)
+    if ok.sum() < 3:
+        return None
+    A = np.stack([np.ones(ok.sum()), np.sqrt(x[ok]), x[ok]], axis=1)
+    coef, *_ = np.linalg.lstsq(A, y[ok], rcond=None)
+    return coef
+
+
+def fit_label(coef: np.ndarray) -> str:
+    a, b, c = coef
+    return f"{a:.4f} {'+' if b >= 0 else '-'} {abs(b):.3g}√x {'+' if c >= 0 else '-'} {abs(c):.3g}x"
+
+
+def _rough_level(levels: tuple[float, ...]) -> int | None:
+    """Index of the level shown as "the rough road" (the paper's Fig. 5 is grade C): the
+    non-zero level nearest in log to 256e-6 m^3, the larger one on a tie (512e-6 for the
+    paper's levels, its "grade C")."""
+    rough = [(abs(np.log(g / 256e-6)), -g, i) for i, g in enumerate(levels) if g > 0]
+    return min(rough)[2] if rough else None
+
+
+def make_figures(result: Any, out: Path, prefix: str = "") -> list[Path]:
+    """Write the four figures of ``result`` (a StudyResult) into ``out``; their paths."""
+    out = Path(out)
+    paths = [
+        _fig_profiles(result, out / f"{prefix}{FIGURES['fig5']}"),
+        _fig_deflections(result, out / f"{prefix}{FIGURES['fig7']}"),
+        _fig_impact_factor(result, out / f"{prefix}{FIGURES['fig10']}"),
+        _fig_mean(result, out / f"{prefix}{FIGURES['fig11']}"),
+    ]
+    return [p for p in paths if p is not None]
+
+
+def _models(cfg):
+    """The (cached) bridge and vehicle of a study."""
+    from vbi_env.core import build_model
+
+    env = cfg.base_env()
+    model = build_model(env.get("bridge"), env.get("vehicle"))
+    return model.bridge, model.vehicle
+
+
+# ------------------------------------------------------------------------------ Fig. 5
+def _fig_profiles(result, path: Path) -> Path | None:
+    from vbi_env.config import RoadConfig
+    from vbi_env.core import RoadModel
+
+    cfg = result.config
+    li = _rough_level(cfg.levels)
+    if li is None:
+        return None
+    conv = cfg.conventions[0]
+    env = cfg.base_env()
+    bridge = _models(cfg)[0]
+    x0 = -float(env.get("approach_length", 0.0))
+    n = 2001
+    spacing = (bridge.length - x0) / (n - 1)
+    x = x0 + spacing * np.arange(n)
+    template = dict(env.get("road", {}) or {})
+
+    def profile(gd: float, seed: int) -> np.ndarray:
+        model = RoadModel(RoadConfig.coerce({**template, "gd": gd, "convention": conv}))
+        return model.sample(np.random.default_rng(seed)).on_grid(x0, spacing, n)[0]
+
+    fig = _figure(8.0, 5.6)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.09, top=0.95, hspace=0.25)
+    for k, seed in enumerate(cfg.seeds[:3]):
+        ax1.plot(
+            x, 1e3 * profile(cfg.levels[li], seed), lw=0.9, label=f"seed {seed}", color=f"C{k}"
+        )
+    ax1.set_title(
+        f"Road profiles, S_r = {cfg.levels[li] * 1e6:g}e-6 m³ ({conv} convention)", fontsize=10
+    )
+    seed = cfg.seeds[0]
+    for k, gd in enumerate(g for g in cfg.levels if g > 0):
+        ax2.plot(x, 1e3 * profile(gd, seed), lw=0.9, label=f"{gd * 1e6:g}e-6", color=f"C{k}")
+    ax2.set_title(f"Profile of seed {seed} at every level (common random numbers)", fontsize=10)
+    for ax in (ax1, ax2):
+        ax.axvspan(0.0, bridge.length, color="0.93", zorder=0)
+        ax.set_ylabel("elevation r(x) (mm)")
+        ax.legend(fontsize=7, ncol=3, loc="upper right")
+        ax.grid(alpha=0.3)
+    ax2.set_xlabel("x (m, 0 at the deck entrance; shaded: deck)")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 7
+def _static_history(bridge, vehicle, x_front: np.ndarray, xq: float) -> np.ndarray:
+    """Signed static deflection (m, downward) at xq while the front axle is at x_front."""
+    out = np.zeros(len(x_front))
+    for offset, load in zip(vehicle.axle_offsets, vehicle.static_axle_loads, strict=True):
+        pos = x_front - offset
+        on = (pos >= 0.0) & (pos <= bridge.length)
+        if on.any():
+            out[on] += load * bridge.influence_line(xq, pos[on])
+    return out
+
+
+def _fig_deflections(result, path: Path) -> Path:
+    import vbi_env
+
+    cfg = result.config
+    conv, speed = cfg.conventions[0], cfg.speeds[0]
+    bridge, vehicle = _models(cfg)
+    a, b = bridge.span_ranges[0]
+    points = [(a + 0.25 * (b - a), "¼ of span 1"), (a + 0.5 * (b - a), "½ of span 1")]
+    li = _rough_level(cfg.levels)
+    cases = [(0.0, "smooth road")]
+    if li is not None:
+        cases.append((cfg.levels[li], f"S_r = {cfg.levels[li] * 1e6:g}e-6, seed {cfg.seeds[0]}"))
+    from vbi_env.config import RoadConfig
+    from vbi_env.core import RoadModel, RoadProfile
+
+    kw = cfg.core_kwargs(conv, cases[-1][0], speed)
+    kw["monitor"] = [p for p, _ in points]
+    road = RoadModel(RoadConfig.coerce(kw.pop("road")))
+    rough = road.sample(np.random.default_rng(cfg.seeds[0]))
+    smooth = RoadProfile(rough.wavenumbers, np.zeros_like(rough.amplitudes), rough.phases)
+    profiles = [smooth, rough][: len(cases)]
+    # one batched call for both crossings (histories of single crossings, for the figure)
+    sim = vbi_env.simulate(road=road, profiles=profiles, record=("deflection", "position"), **kw)
+    t = sim.time
+    static = [_static_history(bridge, vehicle, sim.position[0], p) for p, _ in points]
+    fig = _figure(8.0, 5.6)
+    axes = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.09, top=0.95, hspace=0.25)
+    for k, (_, label) in enumerate(cases):
+        for j, ax in enumerate(axes):
+            ax.plot(
+                t,
+                1e3 * sim.deflection[k, :, j],
+                lw=1.0,
+                color=f"C{k}",
+                label=f"dynamic, {label} (1+IM {sim.daf_all[k, j]:.3f})",
+            )
+    for j, ax in enumerate(axes):
+        ax.plot(t, 1e3 * static[j], "k--", lw=1.0, label="static")
+        ax.set_title(
+            f"{points[j][1]} (x = {points[j][0]:.3f} m), {cfg.speeds[0]:g} m/s, {conv}", fontsize=10
+        )
+        ax.set_ylabel("deflection (mm, down)")
+        ax.invert_yaxis()
+        ax.legend(fontsize=7, loc="lower right")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 10
+def _fig_impact_factor(result, path: Path) -> Path:
+    cfg = result.config
+    runs, summary = result.runs, result.summary
+    n = len(cfg.levels)
+    cols = 3 if n > 4 else n
+    rows = -(-n // cols)
+    fig = _figure(3.2 * cols, 2.5 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.1, top=0.9, hspace=0.42, wspace=0.22)
+    markers = "os^vD<>"
+    for li, gd in enumerate(cfg.levels):
+        ax = axes[li]
+        for conv in cfg.conventions:
+            for si, v in enumerate(cfg.speeds):
+                sel = runs[(runs.convention == conv) & (runs.level == li) & (runs.speed == v)]
+                lbl = conv if len(cfg.speeds) == 1 else f"{conv}, {v:.3g} m/s"
+                ax.plot(
+                    sel.profile,
+                    sel.daf,
+                    marker=markers[si % len(markers)],
+                    ms=2.5,
+                    lw=0.6,
+                    color=_COLOURS.get(conv, "C3"),
+                    alpha=0.85,
+                    label=lbl,
+                )
+        paper = summary[(summary.level == li)].paper_mean.dropna()
+        if len(paper):
+            ax.axhline(float(paper.iloc[0]), color="k", ls=":", lw=1.0, label="paper mean")
+        ax.set_title(
+            f"S_r = {gd * 1e6:g}e-6 m³ ({summary[summary.level == li].road_class.iloc[0]})"
+            if gd > 0
+            else "smooth road (S_r = 0)",
+            fontsize=9,
+        )
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize=6)
+    for ax in axes[-cols:]:
+        ax.set_xlabel("profile", fontsize=8)
+    for ax in axes[::cols]:
+        ax.set_ylabel("1 + IM", fontsize=8)
+    fig.suptitle("1+IM at the midspan of span 1, per road profile", fontsize=10)
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 11
+def _fig_mean(result, path: Path) -> Path:
+    cfg = result.config
+    summary = result.summary
+    fig = _figure(10.0, 4.4)
+    axes = fig.subplots(1, 2, sharey=True)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.12, top=0.91, wspace=0.05)
+    xmax = max(cfg.levels) * 1e6
+    xs = np.linspace(0.0, xmax if xmax > 0 else 1.0, 400)
+    curves = []
+    for conv in cfg.conventions:
+        for v in cfg.speeds:
+            sel = summary[(summary.convention == conv) & (summary.speed == v)]
+            lbl = conv if len(cfg.speeds) == 1 else f"{conv}, {v:.3g} m/s"
+            coef = fit_mean_curve(sel.gd.to_numpy(), sel["mean"].to_numpy())
+            curves.append((sel, lbl, _COLOURS.get(conv, "C3"), coef, "o", "-"))
+    paper = summary.drop_duplicates("level")
+    paper = paper[paper.paper_mean.notna()]
+    for ax in axes:
+        for sel, lbl, colour, coef, marker, ls in curves:
+            ax.errorbar(
+                sel.gd * 1e6,
+                sel["mean"],
+                yerr=sel["std"].fillna(0.0),
+                fmt=marker,
+                ms=4,
+                capsize=2,
+                color=colour,
+                label=f"{lbl} (mean ± std)",
+            )
+            if coef is not None:
+                ax.plot(
+                    xs,
+                    coef[0] + coef[1] * np.sqrt(xs) + coef[2] * xs,
+                    ls,
+                    lw=1.0,
+                    color=colour,
+                    label=f"{lbl} fit {fit_label(coef)}",
+                )
+        if len(paper):
+            ax.plot(paper.gd * 1e6, paper.paper_mean, "ks", ms=5, mfc="none", label="paper Table 3")
+            coef = fit_mean_curve(paper.gd.to_numpy(), paper.paper_mean.to_numpy())
+            if coef is not None:
+                ax.plot(
+                    xs,
+                    coef[0] + coef[1] * np.sqrt(xs) + coef[2] * xs,
+                    "k:",
+                    lw=1.0,
+                    label=f"paper fit {fit_label(coef)}",
+                )
+        ax.grid(alpha=0.3)
+    axes[0].set_xlabel("roughness S_r = G_d(n0) (x, 1e-6 m³)")
+    axes[1].set_xscale("function", functions=(np.sqrt, np.square))
+    ticks = sorted({g * 1e6 for g in cfg.levels})
+    axes[1].set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=7)
+    axes[1].set_xlabel("same, square-root scale")
+    axes[0].set_ylabel("mean 1 + IM")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(
+        "Mean 1+IM at the midspan of span 1 against roughness (fit: a + b√x + c x)", fontsize=10
+    )
+    return _save(fig, path)
