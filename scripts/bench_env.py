@@ -35,11 +35,28 @@ TARGET_SINGLE = 2_000.0
 TARGET_VECTOR = 100_000.0
 
 
+def _warm_up(step, actions, reset, limit: float = 30.0) -> None:
+    """Step until an episode has ended (a reset, then an autoreset of some sub-env, has run
+    every compiled code path of the kernel: the first call compiles or loads it from numba's
+    cache) and at least 0.5 s has passed; at most ``limit`` s."""
+    start, ended = time.perf_counter(), False
+    while time.perf_counter() - start < limit:
+        for a in actions:
+            terminated, truncated = step(a)
+            if np.any(terminated) or np.any(truncated):
+                ended = True
+                if reset is not None:
+                    reset()
+        if ended and time.perf_counter() - start > 0.5:
+            return
+
+
 def bench_single(env, seconds: float, seed: int = 0) -> float:
     """Env steps per second of a single env (random actions, resets included)."""
     env.action_space.seed(seed)
     env.reset(seed=seed)
     actions = [env.action_space.sample() for _ in range(256)]
+    _warm_up(lambda a: env.step(a)[2:4], actions, env.reset)
     n = 0
     start = time.perf_counter()
     while (elapsed := time.perf_counter() - start) < seconds:
@@ -56,8 +73,7 @@ def bench_vector(venv, seconds: float, seed: int = 0) -> float:
     venv.action_space.seed(seed)
     actions = [venv.action_space.sample() for _ in range(64)]
     venv.reset(seed=seed)
-    for a in actions[:3]:  # warm-up
-        venv.step(a)
+    _warm_up(lambda a: venv.step(a)[2:4], actions, None)
     n = 0
     start = time.perf_counter()
     while (elapsed := time.perf_counter() - start) < seconds:

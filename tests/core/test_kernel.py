@@ -1,38 +1,65 @@
 """The optional compiled kernel (numba) against the numpy path."""
 
+import itertools
+
 import numpy as np
 import pytest
 
 from vbi_env.core import build_road, kernels
+from vbi_env.core.integrators import NonFiniteStateError
 from vbi_env.core.simulate import build_model
 from vbi_env.core.simulator import Simulator
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")
 
 
-def run(backend, *, controlled, road="C", vehicle=None, solver=None, direction=1, steps=(50,) * 12):
+def make(backend, *, controlled, road="C", vehicle=None, solver=None, direction=1, batch=4, x=None):
     model = build_model(None, vehicle, {"backend": backend, **(solver or {})})
     rm = build_road(road)
-    B = 4
-    sim = Simulator(model, rm, B, x_min=-60, x_max=150, controlled=controlled, direction=direction)
-    sim.reset([rm.sample(np.random.default_rng(s)) for s in range(B)], -8.0, np.linspace(8, 14, B))
-    acc = np.array([-0.8, 0.0, 0.3, 0.6])
-    for k, m in enumerate(steps):
-        sim.advance(m, accel=acc * (-1) ** k if controlled else None)
+    x_min, x_max = x if x is not None else (-60, 150)
+    sim = Simulator(
+        model, rm, batch, x_min=x_min, x_max=x_max, controlled=controlled, direction=direction
+    )
+    profiles = [rm.sample(np.random.default_rng(s)) for s in range(batch)]
+    sim.reset(profiles, -8.0, np.linspace(8, 14, batch))
+    return sim
+
+
+def accelerations(batch):
+    return np.resize(np.array([-0.8, 0.0, 0.3, 0.6]), batch) * np.linspace(1.0, 1.3, batch)
+
+
+def summary(sim):
     run_ = sim.running
     return np.concatenate(
         [
             run_.dynamic_deflection.ravel(),
             run_.static_deflection.ravel(),
             run_.dynamic_moment.ravel(),
+            run_.static_moment.ravel(),
             run_.max_body_acceleration.ravel(),
             run_.min_contact_force.ravel(),
             sim.s.ravel(),
             sim.T.ravel(),
+            sim.w_prev.ravel(),
+            sim.monitored.ravel(),
             sim.x,
             sim.speed,
         ]
     )
+
+
+def run(backend, *, controlled, steps=(50,) * 12, batch=4, **kw):
+    sim = make(backend, controlled=controlled, batch=batch, **kw)
+    acc = accelerations(batch)
+    for k, m in enumerate(steps):
+        sim.advance(m, accel=acc * (-1) ** k if controlled else None)
+    return summary(sim)
+
+
+def assert_close(a, b, rtol=1e-10):
+    scale = np.maximum(np.abs(a), 1e-12 * np.abs(a).max())
+    assert np.all(np.abs(a - b) <= rtol * scale + 1e-12)
 
 
 @pytest.mark.parametrize(
@@ -41,7 +68,9 @@ def run(backend, *, controlled, road="C", vehicle=None, solver=None, direction=1
         {"controlled": True},
         {"controlled": False},
         {"controlled": True, "road": None, "direction": -1},
+        {"controlled": True, "direction": -1},
         {"controlled": True, "solver": {"interaction": False}},
+        {"controlled": True, "solver": {"static_correction": False}},
         {"controlled": True, "solver": {"modes": None}},
         {
             "controlled": False,
@@ -50,11 +79,72 @@ def run(backend, *, controlled, road="C", vehicle=None, solver=None, direction=1
                 "engine": {"amplitude": [2e3, 4e3, 4e3], "frequency": 4.4, "phase": [0, 1, 2]},
             },
         },
+        {"controlled": True, "vehicle": "yang-yau-sprung-mass"},  # degenerate axle
         {"controlled": True, "steps": (1, 7, 50, 3, 120)},
+        # axles beyond the road table: the exact harmonic sum
+        {"controlled": True, "x": (-10.0, -5.0)},
     ],
 )
 def test_kernel_matches_numpy(kw):
-    a = run("numpy", **kw)
-    b = run("numba", **kw)
-    scale = np.maximum(np.abs(a), 1e-12 * np.abs(a).max())
-    assert np.all(np.abs(a - b) <= 1e-9 * scale + 1e-12)
+    assert_close(run("numpy", **kw), run("numba", **kw))
+
+
+@pytest.mark.parametrize("batch", [9, 37, 70])
+def test_lock_step_blocks_match_numpy(batch):
+    """Padded wide blocks, several of them (shared by two threads) and one-lane remainders."""
+    kw = {"controlled": True, "batch": batch, "steps": (50, 50, 13, 50)}
+    assert_close(run("numpy", **kw), run("numba", **kw))
+
+
+def test_blocks_and_threads_do_not_change_results():
+    """A crossing's arithmetic does not depend on its block, its lane or the thread (one-lane
+    blocks are compiled separately: the same to rounding)."""
+    batch = 70
+    sims = [make("numba", controlled=True, batch=batch) for _ in range(3)]
+    acc = accelerations(batch)
+    real = kernels.newmark_kernel
+    for k in range(6):
+        a = acc * (-1) ** k
+        kernels.newmark_kernel = lambda *args: real(*args, threads=1)
+        try:
+            sims[0].advance(50, accel=a)
+        finally:
+            kernels.newmark_kernel = real
+        sims[1].advance(50, accel=a)
+        for i in range(batch):  # one crossing at a time: one-lane blocks
+            sims[2].advance(50, accel=a, rows=[i])
+    ref = summary(sims[0])
+    assert np.array_equal(summary(sims[1]), ref)
+    assert_close(summary(sims[2]), ref, rtol=1e-12)
+
+
+def test_plan_covers_the_batch():
+    for batch in [1, 2, kernels.SCALAR_BELOW, kernels.LANES - 1, kernels.LANES, 70, 100]:
+        blocks = kernels.plan(batch)
+        assert blocks[0][0] == 0 and blocks[-1][1] == batch
+        assert all(a[1] == b[0] for a, b in itertools.pairwise(blocks))
+        assert all(width in (1, kernels.LANES) for _, _, width in blocks)
+        assert all(0 < hi - lo <= width for lo, hi, width in blocks if width > 1)
+        rest = [hi - lo for lo, hi, width in blocks if width == 1]
+        assert sum(rest) < kernels.SCALAR_BELOW
+
+
+def test_split_shares_the_work():
+    for batch in [3, 37, 64, 70, 100, 300]:
+        blocks = kernels.plan(batch)
+        mine, theirs = kernels.split(blocks)
+        merged = mine + theirs
+        assert merged[0][0] == 0 and merged[-1][1] == batch
+        assert all(a[1] == b[0] for a, b in itertools.pairwise(merged))
+
+
+def test_non_finite_state_raises_and_changes_nothing():
+    sim = make("numba", controlled=True, batch=3)
+    sim.advance(20, accel=np.zeros(3))
+    sim.w_prev[1, 0] = np.inf
+    before = summary(sim)
+    with pytest.raises(NonFiniteStateError) as err:
+        sim.advance(20, accel=np.zeros(3))
+    assert err.value.crossings.tolist() == [1]
+    assert np.array_equal(summary(sim), before, equal_nan=True)
+    sim.advance(20, accel=np.zeros(3), rows=[0, 2])  # the others go on

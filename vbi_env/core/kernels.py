@@ -1,17 +1,37 @@
 """Optional compiled kernel of the Newmark step for per-crossing kinematics (numba).
 
 The same scheme as :func:`vbi_env.core.integrators.newmark_chunk` (trapezoidal rule of the
-first-order modal system, contact forces from an n x n solve each step), written as scalar
-loops over crossings (in parallel), steps, modes and axles, so that small and desynchronised
-batches (a single RL env, a vector env) do not pay numpy's per-call overhead on tiny arrays.
-Results agree with the numpy path to rounding (tests). Used when numba is installed
-(``pip install vbi-env[fast]``) and ``solver.backend`` is ``"auto"`` or ``"numba"``; linear
-contact and the equilibrium start only (other options take the numpy path).
+first-order modal system, contact forces from an n x n solve each step), for batches whose
+crossings each have their own kinematics (a single RL env, a vector env), where numpy's
+per-call overhead on tiny arrays dominates. Results agree with the numpy path to rounding
+(tests). Used when numba is installed (``pip install vbi-env[fast]``) and ``solver.backend``
+is ``"auto"`` or ``"numba"``; linear contact and the equilibrium start only (other options
+take the numpy path).
+
+Layout: structure of arrays. Every per-crossing quantity is a row of a ``(..., lanes)``
+array and all crossings of a call advance in lock-step through each step, so the innermost
+loops run over crossings and LLVM vectorises them (SIMD across crossings). A step is a few
+dozen such passes: one per bridge mode for the shapes, one per mode for the predictor and the
+contact system, one per mode for the update and the monitored outputs, and single passes for
+the vehicle and the n x n solve. The axle and monitor counts are compile-time constants (the
+lengths of tuple arguments), so the loops over axles and monitors inside a pass unroll and
+their sums stay in registers. Per-crossing branches become per-lane scalar work, done only
+when it changes: each lane caches the cubic coefficients of the element under each axle and
+the road-table cell under each axle, and refreshes them when the axle leaves them (every
+~20 and ~3 steps at 1 ms).
+
+Precomputed per model (:func:`model_arrays`): the per-mode products of ``bridge_gamma`` and
+the contact coefficients, the element table in polynomial form, and the vehicle's per-axle
+blocks (the axles are independent, so the vehicle matrices are block diagonal). The
+``(I - E G)`` system is solved by elimination without pivoting: its matrix is the identity
+plus a few per cent on the diagonal (tyre stiffness and damping against the unsprung mass
+over dt) and far smaller bridge terms off it, i.e. strongly diagonally dominant.
 """
 
 from __future__ import annotations
 
-import types
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -23,62 +43,226 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "csr", "newmark_kernel"]
+__all__ = [
+    "AVAILABLE",
+    "LANES",
+    "NARROW_COST",
+    "SCALAR_BELOW",
+    "THREADS",
+    "THREAD_WORK",
+    "model_arrays",
+    "newmark_kernel",
+    "plan",
+    "split",
+]
 
+#: crossings advanced in lock-step by one block
+LANES = 32
+#: a remainder of fewer crossings than this runs as one-lane blocks instead of a padded block
+SCALAR_BELOW = 8
+#: the cost of a crossing in a one-lane block, in lanes of a wide block (~850 vs ~200 ns)
+NARROW_COST = 4.0
+#: a second thread takes part from this much work (lanes x steps; ~200 ns each): a few
+#: hundred microseconds, well above the cost of handing work to a thread
+THREAD_WORK = 1000.0
+#: threads sharing the blocks of a call (Python threads on the GIL-free kernel; no spinning
+#: thread pool): ``VBI_ENV_KERNEL_THREADS``, default min(2, CPUs); 1 disables
+THREADS = max(1, int(os.environ.get("VBI_ENV_KERNEL_THREADS", min(2, os.cpu_count() or 1))))
 
-def csr(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Row pointers, column indices and values of the non-zeros of a dense matrix."""
-    mask = a != 0.0
-    ptr = np.concatenate([[0], np.cumsum(mask.sum(axis=1))]).astype(np.int64)
-    cols = np.nonzero(mask)[1].astype(np.int64)
-    return ptr, cols, a[mask].astype(np.float64)
-
-
-#: reassociation lets LLVM vectorise the short reductions; NaN/inf semantics are kept so that
-#: a blow-up still reaches the caller's finiteness check
+#: contraction (FMA) and reassociation let LLVM vectorise; NaN/inf semantics are kept (and
+#: numpy's error model: x / 0 is inf or nan, not an exception) so that a blow-up still reaches
+#: the caller's finiteness check
 _FASTMATH = {"reassoc", "contract"}
 
 
-def _jit_inline(fn):
-    if AVAILABLE:
-        return numba.njit(cache=True, fastmath=_FASTMATH, inline="always")(fn)
-    return fn
+# ------------------------------------------------------------------------------------------
+# per-model constants
+# ------------------------------------------------------------------------------------------
 
 
-_prange = numba.prange if AVAILABLE else range
+def _vehicle_blocks(model) -> tuple | None:
+    """Per-axle 4-slot blocks (z_body, z_contact, z_body', z_contact') of the vehicle maps,
+    or None when the vehicle matrices are not block diagonal per axle."""
+    v = model.vehicle
+    nv, n = model.nv, model.n_axles
+    body, cd = v.body_dof, v.contact_dof
+    Phi, Gam, Gv = model.vehicle_phi, model.vehicle_gamma, model.G_vehicle
+    idx = np.full((n, 4), -1, dtype=np.int64)  # vehicle-state index of each slot
+    for i in range(n):
+        b, c = int(body[i]), int(cd[i])
+        idx[i] = [b, c, nv + b, nv + c] if b != c else [b, -1, nv + b, -1]
+    phi4 = np.zeros((n, 4, 4))
+    gb4 = np.zeros((n, 4))  # response to the known force on the body DOF
+    gv4 = np.zeros((n, 4))  # response to the axle's tyre force T_i
+    kb4 = np.zeros((n, 4))  # the body DOF's internal force per slot (stiffness | damping)
+    Phi_r = np.zeros_like(Phi)
+    Gam_r = np.zeros_like(Gam)
+    Gv_r = np.zeros_like(Gv)
+    Kb_r = np.zeros((n, 2 * nv))
+    Kb = np.concatenate([v.stiffness[body], v.damping[body]], axis=1)
+    for i in range(n):
+        for s_ in range(4):
+            r = idx[i, s_]
+            if r < 0:
+                continue
+            gb4[i, s_] = Gam[r, body[i]]
+            gv4[i, s_] = Gv[r, i]
+            kb4[i, s_] = Kb[i, r]
+            Gam_r[r, body[i]] = Gam[r, body[i]]
+            if body[i] != cd[i]:
+                Gam_r[r, cd[i]] = Gam[r, cd[i]]
+            Gv_r[r, i] = Gv[r, i]
+            Kb_r[i, r] = Kb[i, r]
+            for t_ in range(4):
+                c = idx[i, t_]
+                if c >= 0:
+                    phi4[i, s_, t_] = Phi[r, c]
+                    Phi_r[r, c] = Phi[r, c]
+    exact = (
+        np.array_equal(Phi_r, Phi)
+        and np.array_equal(Gam_r, Gam)
+        and np.array_equal(Gv_r, Gv)
+        and np.array_equal(Kb_r, Kb)
+    )
+    if not exact:  # pragma: no cover - axles are independent by construction
+        return None
+    contact_slot = np.array([1 if body[i] != cd[i] else 0 for i in range(n)], dtype=np.int64)
+    t_on_body = np.array([1.0 if body[i] == cd[i] else 0.0 for i in range(n)])
+    return idx, phi4, gb4, gv4, kb4, contact_slot, t_on_body
 
 
-@_jit_inline
-def _road(P, b, road_vals, road_x0, road_h, road_n, amps, phases, wavenum):
-    """r and r' of profile b at path position P (quintic Hermite on the exact table)."""
-    s = (P - road_x0) / road_h
-    if s < 0.0 or s > road_n - 1:
-        r = 0.0
-        dr = 0.0
-        for k in range(wavenum.shape[0]):
-            arg = wavenum[k] * P + phases[b, k]
-            r += amps[b, k] * np.cos(arg)
-            dr -= amps[b, k] * wavenum[k] * np.sin(arg)
-        return r, dr
-    j = int(np.floor(s))
-    if j > road_n - 2:
-        j = road_n - 2
-    t = s - j
-    if t < 0.0:
-        t = 0.0
-    if t > 1.0:
-        t = 1.0
-    h = road_h
+def _element_polynomials(model) -> np.ndarray:
+    """(n_elements, 4, C) coefficients c0..c3 of the cubic in xi of each element column."""
+    ev = model.element_values  # nodal values (w1, theta1, w2, theta2) x columns
+    Le = model.bridge.element_length[:, None]
+    a0, a1, a2, a3 = ev[:, 0], ev[:, 1] * Le, ev[:, 2], ev[:, 3] * Le
+    return np.ascontiguousarray(
+        np.stack([a0, a1, -3 * a0 - 2 * a1 + 3 * a2 - a3, 2 * a0 + a1 - 2 * a2 + a3], axis=1)
+    )
+
+
+def model_arrays(model) -> tuple | None:
+    """The per-model constants of the kernel, in the order of its parameters, or None when
+    the kernel does not cover the model (the simulator then takes the numpy path). Small
+    per-axle constants are tuples: their lengths (axles, monitored outputs) are compile-time
+    constants of the kernel, and their values stay in registers."""
+    blocks = _vehicle_blocks(model)
+    if blocks is None:  # pragma: no cover
+        return None
+    idx, phi4, gb4, gv4, kb4, contact_slot, t_on_body = blocks
+    v = model.vehicle
+    kc, cc = model.contact_stiffness, model.contact_damping
+    cd = v.contact_dof
+    nv = model.nv
+    Gv = model.G_vehicle
+    a0 = np.eye(model.n_axles) - (kc[:, None] * Gv[cd] + cc[:, None] * Gv[nv + cd])
+    f64 = np.ascontiguousarray
+
+    def tup(a):
+        return tuple(float(x) for x in np.ravel(a))
+
+    return (
+        f64(model.bridge.nodes, dtype=np.float64),
+        f64(model.bridge.element_length, dtype=np.float64),
+        _element_polynomials(model),
+        int(model.n_modes),
+        f64(model.bridge_phi.reshape(-1, 4)),
+        f64(model.bridge_gamma[:, 0]),
+        f64(model.bridge_gamma[:, 1]),
+        bool(model.interaction),
+        idx,
+        tup(phi4),
+        tup(gb4),
+        tup(gv4),
+        tup(kb4),
+        tuple(int(c) for c in contact_slot),
+        tup(t_on_body),
+        tup(1.0 / v.dof_mass[v.body_dof]),
+        tup(a0),
+        tup(kc),
+        tup(cc),
+        tup(model.static_loads),
+        tup(v.axle_offsets),
+        tup(v.engine_amplitude),
+        float(v.engine_frequency),
+        tup(v.engine_phase),
+        tup(v.load_transfer(1.0)),
+        f64(np.concatenate([model.deflection_rows, model.moment_rows])),
+        (0,) * (2 * model.n_monitor),
+        f64(1.0 / model.omega**2),
+        bool(model.static_correction),
+    )
+
+
+# ------------------------------------------------------------------------------------------
+# compiled pieces
+# ------------------------------------------------------------------------------------------
+
+
+def _njit(**kw):
+    def deco(fn):
+        if AVAILABLE:
+            return numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", **kw)(fn)
+        return fn
+
+    return deco
+
+
+@_njit(inline="always")
+def _locate(X, e, nodes):
+    """Index of the element under deck position X: the last node <= X (not the last node),
+    walking from the previous element ``e``, or by bisection when there is none (e < 0)."""
+    ne = nodes.shape[0] - 1
+    if e < 0:
+        lo = 0
+        hi = ne
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if nodes[mid] <= X:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+    while e < ne - 1 and nodes[e + 1] <= X:
+        e += 1
+    while e > 0 and nodes[e] > X:
+        e -= 1
+    return e
+
+
+@_njit(inline="always")
+def _deck_x(P, direction, L, L_up):
+    """Deck coordinate of path position P, as ``CoupledModel.deck_position``: in
+    reverse, off-deck path positions stay off the deck where L - P rounds onto it."""
+    if direction == 1:
+        return P
+    xd = L - P
+    if P < 0.0 and xd < L_up:
+        return L_up
+    if P > L and xd > -5e-324:
+        return -5e-324
+    return xd
+
+
+@_njit(inline="always")
+def _road_exact(P, b, amps, phases, wavenum):
+    """r and r' of profile b at path position P by the harmonic sum (off the table)."""
+    r = 0.0
+    dr = 0.0
+    for k in range(wavenum.shape[0]):
+        arg = wavenum[k] * P + phases[b, k]
+        r += amps[b, k] * np.cos(arg)
+        dr -= amps[b, k] * wavenum[k] * np.sin(arg)
+    return r, dr
+
+
+@_njit(inline="always")
+def _quintic(t, h, v0, d0, c0, v1, d1, c1):
+    """r and r' of the quintic Hermite interpolant on a cell at local t in [0, 1]."""
     t2 = t * t
     t3 = t2 * t
     t4 = t3 * t
     t5 = t4 * t
-    v0 = road_vals[b, j, 0]
-    d0 = road_vals[b, j, 1]
-    c0 = road_vals[b, j, 2]
-    v1 = road_vals[b, j + 1, 0]
-    d1 = road_vals[b, j + 1, 1]
-    c1 = road_vals[b, j + 1, 2]
     r = (
         v0 * (1 - 10 * t3 + 15 * t4 - 6 * t5)
         + d0 * (h * (t - 6 * t3 + 8 * t4 - 3 * t5))
@@ -98,100 +282,548 @@ def _road(P, b, road_vals, road_x0, road_h, road_n, amps, phases, wavenum):
     return r, dr
 
 
-@_jit_inline
-def _shapes(X, nodes, elem_len, elem_vals, K, C, direction, phi, dphi, il, i):
-    """Fill row i of phi (K), dphi (K) and il (C - K) at deck position X; False off the deck."""
-    L = nodes[-1]
-    if X < 0.0 or X > L:
-        for k in range(K):
-            phi[i, k] = 0.0
-            dphi[i, k] = 0.0
-        for c in range(C - K):
-            il[i, c] = 0.0
-        return False
-    # element containing X: the last node <= X (binary search)
-    lo = 0
-    hi = nodes.shape[0] - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if nodes[mid] <= X:
-            lo = mid
-        else:
-            hi = mid
-    e = lo
-    Le = elem_len[e]
-    xi = (X - nodes[e]) / Le
-    xi2 = xi * xi
-    xi3 = xi2 * xi
-    n0 = 1 - 3 * xi2 + 2 * xi3
-    n1 = Le * (xi - 2 * xi2 + xi3)
-    n2 = 3 * xi2 - 2 * xi3
-    n3 = Le * (xi3 - xi2)
-    m0 = (6 * xi2 - 6 * xi) / Le
-    m1 = 1 - 4 * xi + 3 * xi2
-    m2 = (6 * xi - 6 * xi2) / Le
-    m3 = 3 * xi2 - 2 * xi
-    for k in range(K):
-        a0 = elem_vals[e, 0, k]
-        a1 = elem_vals[e, 1, k]
-        a2 = elem_vals[e, 2, k]
-        a3 = elem_vals[e, 3, k]
-        phi[i, k] = n0 * a0 + n1 * a1 + n2 * a2 + n3 * a3
-        dphi[i, k] = (m0 * a0 + m1 * a1 + m2 * a2 + m3 * a3) * direction
-    for c in range(K, C):
-        il[i, c - K] = (
-            n0 * elem_vals[e, 0, c]
-            + n1 * elem_vals[e, 1, c]
-            + n2 * elem_vals[e, 2, c]
-            + n3 * elem_vals[e, 3, c]
-        )
-    return True
+@_njit(inline="always")
+def _horner(c0, c1, c2, c3, x):
+    """c0 + c1 x + c2 x^2 + c3 x^3 (scalar arguments: no reference counting in the loops
+    over lanes, which would stop their vectorisation)."""
+    return ((c3 * x + c2) * x + c1) * x + c0
 
 
-@_jit_inline
-def _kin(controlled, x_start, v_start, a, step0, j, dt):
-    """Path position, speed, time and effective acceleration at step j of the chunk."""
-    t = (step0 + j) * dt
-    if not controlled:
-        return x_start + v_start * t, v_start, t, 0.0
+# ------------------------------------------------------------------------------------------
+# workspace layouts
+#
+# Three arrays hold everything the passes over lanes read and write, so that each pass
+# touches at most three memory objects at offsets that are compile-time constants (LLVM then
+# proves the rows independent instead of giving up on run-time alias checks):
+#   MB (K, FM, NP) per mode: q, q', sum_i phi_i T_i, f_b, w, w', q_eff, phi at each axle and
+#                  the cached cubic coefficients of the mode at each axle;
+#   IB (nm2, FI, NP) per monitored output: IL at each axle, its cached coefficients, Y,
+#                  max |Y|, max |static|;
+#   AB (FA, NP) per lane: kinematics and per-axle values (below).
+# NP = lanes + 8: rows a multiple of 4 KiB apart would alias in the load/store buffers.
+# ------------------------------------------------------------------------------------------
+
+M_Q = 0
+M_QD = 1
+M_PROJ = 2
+M_FB = 3
+M_WQ = 4
+M_WQD = 5
+M_QE = 6
+M_SH = 7
+
+
+@_njit(inline="always")
+def _m_cf(n):
+    """MB row of coefficient r of axle i: _m_cf(n) + 4 i + r."""
+    return M_SH + n
+
+
+@_njit(inline="always")
+def _i_rows(n):
+    """IB rows: IL at the axles, coefficients (+ 4 i + r), Y, max |Y|, max |static|, size."""
+    cf = n
+    y = cf + 4 * n
+    return 0, cf, y, y + 1, y + 2, y + 3
+
+
+A_X = 0
+A_V = 1
+A_TIME = 2
+A_AEFF = 3
+
+
+@_njit(inline="always")
+def _a_rows(n):
+    """AB rows of the per-axle blocks (each n rows; ZS, ZW 4 n; EG, MAT n^2) and the size."""
+    xi = 4
+    dl = xi + n
+    tf = dl + n
+    ld = tf + n
+    rr = ld + n
+    rdr = rr + n
+    rhs = rdr + n
+    cmin = rhs + n
+    fvb = cmin + n
+    fvn = fvb + n
+    by = fvn + n
+    bym = by + n
+    zs = bym + n
+    zw = zs + 4 * n
+    eg = zw + 4 * n
+    mat = eg + n * n
+    return xi, dl, tf, ld, rr, rdr, rhs, cmin, fvb, fvn, by, bym, zs, zw, eg, mat, mat + n * n
+
+
+# ------------------------------------------------------------------------------------------
+# passes of one step (inlined into _lanes; ``nl`` lanes, all loops over lanes innermost)
+# ------------------------------------------------------------------------------------------
+
+
+@_njit(inline="always")
+def _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB):
+    """Path position, speed, time and effective acceleration of every lane at step j."""
     tau = j * dt
-    t_stop = -v_start / a if a < 0.0 else np.inf
-    te = tau if tau < t_stop else t_stop
-    x = x_start + v_start * te + 0.5 * a * te * te
-    v = v_start + a * te
-    if v < 0.0:
-        v = 0.0
-    a_eff = a if tau < t_stop else 0.0
-    return x, v, t, a_eff
+    if controlled:
+        for ln in range(nl):
+            te = tau if tau < tstop[ln] else tstop[ln]
+            AB[A_X, ln] = x0[ln] + v0[ln] * te + 0.5 * acc[ln] * te * te
+            vv = v0[ln] + acc[ln] * te
+            AB[A_V, ln] = vv if vv > 0.0 else 0.0
+            AB[A_TIME, ln] = (st0[ln] + j) * dt
+            AB[A_AEFF, ln] = acc[ln] if tau < tstop[ln] else 0.0
+    else:
+        for ln in range(nl):
+            t_ = (st0[ln] + j) * dt
+            AB[A_TIME, ln] = t_
+            AB[A_X, ln] = x0[ln] + v0[ln] * t_
+            AB[A_V, ln] = v0[ln]
+            AB[A_AEFF, ln] = 0.0
 
 
-@_jit_inline
-def _step_shapes(x, n, offsets, direction, L, nodes, elem_len, elem_vals, K, C, phi, dphi, il, P):
-    for i in range(n):
-        P[i] = x - offsets[i]
-        X = P[i] if direction == 1 else L - P[i]
-        _shapes(X, nodes, elem_len, elem_vals, K, C, direction, phi, dphi, il, i)
-
-
-@_jit_inline
-def _known_forces(
-    n, K, nv, phi, W, body_dof, eng_amp, eng_freq, eng_phase, lt_coef, t, a_eff, fb, fv
+@_njit(inline="always")
+def _track_elements(
+    lay,
+    n,
+    nl,
+    K,
+    off_t,
+    direction,
+    nodes,
+    elem_len,
+    poly,
+    ecur,
+    elo,
+    ehi,
+    xb,
+    le,
+    moved,
+    MB,
+    IB,
+    AB,
 ):
-    for k in range(K):
-        acc = 0.0
-        for i in range(n):
-            acc -= W[i] * phi[i, k]
-        fb[k] = acc
-    for d in range(nv):
-        fv[d] = 0.0
+    """Local coordinate xi and direction / element length of each axle; a lane's cached
+    cubic coefficients of the element under an axle are refreshed when the axle has left
+    the element (or the deck: zero coefficients, zero shapes)."""
+    C = poly.shape[2]
+    nm2 = C - K
+    L = nodes[-1]
+    L_up = np.nextafter(L, np.inf)
+    cf_m = lay[2]
+    _, cf_i, _, _, _, _ = lay[1]
+    XI, DL = lay[0][:2]
     for i in range(n):
-        if eng_amp[i] != 0.0:
-            fv[body_dof[i]] += eng_amp[i] * np.sin(2 * np.pi * eng_freq * t + eng_phase[i])
-        if a_eff != 0.0:
-            fv[body_dof[i]] += lt_coef[i] * a_eff
+        off = off_t[i]
+        any_moved = False
+        for ln in range(nl):
+            P = AB[A_X, ln] - off
+            xd = _deck_x(P, direction, L, L_up)
+            mv = (xd < elo[i, ln]) | (xd >= ehi[i, ln])
+            moved[ln] = mv
+            any_moved |= mv
+        if any_moved:
+            for ln in range(nl):
+                if not moved[ln]:
+                    continue
+                P = AB[A_X, ln] - off
+                xd = _deck_x(P, direction, L, L_up)
+                if xd < 0.0 or xd > L:
+                    if ecur[i, ln] >= 0:
+                        for r_ in range(4):
+                            for k in range(K):
+                                MB[k, cf_m + 4 * i + r_, ln] = 0.0
+                            for mo in range(nm2):
+                                IB[mo, cf_i + 4 * i + r_, ln] = 0.0
+                    ecur[i, ln] = -1
+                    xb[i, ln] = 0.0
+                    le[i, ln] = 1.0
+                    if xd < 0.0:
+                        elo[i, ln] = -np.inf
+                        ehi[i, ln] = 0.0
+                    else:
+                        elo[i, ln] = L_up
+                        ehi[i, ln] = np.inf
+                    continue
+                e = _locate(xd, ecur[i, ln], nodes)
+                for r_ in range(4):
+                    for k in range(K):
+                        MB[k, cf_m + 4 * i + r_, ln] = poly[e, r_, k]
+                    for mo in range(nm2):
+                        IB[mo, cf_i + 4 * i + r_, ln] = poly[e, r_, K + mo]
+                ecur[i, ln] = e
+                xb[i, ln] = nodes[e]
+                le[i, ln] = elem_len[e]
+                elo[i, ln] = nodes[e]
+                ehi[i, ln] = nodes[e + 1] if e < nodes.shape[0] - 2 else L_up
+        for ln in range(nl):
+            P = AB[A_X, ln] - off
+            xd = _deck_x(P, direction, L, L_up)
+            AB[XI + i, ln] = (xd - xb[i, ln]) / le[i, ln]
+            AB[DL + i, ln] = direction / le[i, ln]
 
 
-def _newmark_kernel(
+@_njit(inline="always")
+def _road(
+    lay,
+    n,
+    nl,
+    off_t,
+    lane_row,
+    road_vals,
+    road_x0,
+    road_h,
+    amps,
+    phases,
+    wavenum,
+    rcell,
+    rv,
+    roff,
+    AB,
+):
+    """Road elevation and slope under each axle: quintic Hermite on the lane's cached table
+    cell (refreshed when the axle leaves it), the exact harmonic sum off the table."""
+    road_n = road_vals.shape[1]
+    top = road_n - 1.0
+    rows = lay[0]
+    RR = rows[4]
+    RDR = rows[5]
+    for i in range(n):
+        off = off_t[i]
+        refresh = False
+        for ln in range(nl):
+            sc = (AB[A_X, ln] - off - road_x0) / road_h
+            jf = rcell[i, ln]
+            refresh |= ~((sc >= jf) & (sc < jf + 1.0))
+        if refresh:
+            for ln in range(nl):
+                sc = (AB[A_X, ln] - off - road_x0) / road_h
+                jf = rcell[i, ln]
+                if (sc >= jf) & (sc < jf + 1.0):
+                    continue
+                b = lane_row[ln]
+                if sc < 0.0 or sc > top:
+                    roff[i, ln] = True
+                    rcell[i, ln] = np.nan  # never valid: re-examined every step
+                    continue
+                roff[i, ln] = False
+                jc = int(np.floor(sc))
+                if jc > road_n - 2:
+                    jc = road_n - 2
+                rcell[i, ln] = jc
+                for q in range(3):
+                    rv[q, i, ln] = road_vals[b, jc, q]
+                    rv[3 + q, i, ln] = road_vals[b, jc + 1, q]
+        for ln in range(nl):
+            sc = (AB[A_X, ln] - off - road_x0) / road_h
+            t = sc - rcell[i, ln]
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            r, dr = _quintic(
+                t,
+                road_h,
+                rv[0, i, ln],
+                rv[1, i, ln],
+                rv[2, i, ln],
+                rv[3, i, ln],
+                rv[4, i, ln],
+                rv[5, i, ln],
+            )
+            AB[RR + i, ln] = r
+            AB[RDR + i, ln] = dr
+        if refresh:
+            for ln in range(nl):
+                if roff[i, ln]:
+                    r, dr = _road_exact(AB[A_X, ln] - off, lane_row[ln], amps, phases, wavenum)
+                    AB[RR + i, ln] = r
+                    AB[RDR + i, ln] = dr
+
+
+@_njit(inline="always")
+def _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB):
+    """Known vertical forces on each axle's body: engine excitation and load transfer."""
+    FVN = lay[0][9]
+    for i in range(n):
+        for ln in range(nl):
+            AB[FVN + i, ln] = 0.0
+        ea = ea_t[i]
+        if engine and ea != 0.0:
+            ep = ep_t[i]
+            for ln in range(nl):
+                AB[FVN + i, ln] += ea * np.sin(two_pi_f * AB[A_TIME, ln] + ep)
+        if controlled:
+            lt = lt_t[i]
+            for ln in range(nl):
+                AB[FVN + i, ln] += lt * AB[A_AEFF, ln]
+
+
+@_njit(inline="always")
+def _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB):
+    """Step 0: shapes and modal static loads, then s_0 = w_{-1} + G_0 T_0 from the carried
+    predictor (in the w rows) and forces."""
+    cf = lay[2]
+    XI, _, TF = lay[0][:3]
+    ZS = lay[0][12]
+    ZW = lay[0][13]
+    for k in range(K):
+        ga = g0[k]
+        gb = g1[k]
+        for ln in range(nl):
+            fb = 0.0
+            p = 0.0
+            for i in range(n):
+                phi = _horner(
+                    MB[k, cf + 4 * i, ln],
+                    MB[k, cf + 4 * i + 1, ln],
+                    MB[k, cf + 4 * i + 2, ln],
+                    MB[k, cf + 4 * i + 3, ln],
+                    AB[XI + i, ln],
+                )
+                fb -= W_t[i] * phi
+                p += phi * AB[TF + i, ln]
+            p *= gfac
+            MB[k, M_FB, ln] = fb
+            MB[k, M_PROJ, ln] = p
+            MB[k, M_Q, ln] = MB[k, M_WQ, ln] + ga * p
+            MB[k, M_QD, ln] = MB[k, M_WQD, ln] + gb * p
+    for i in range(n):
+        for s_ in range(4):
+            g = gv4_t[4 * i + s_]
+            for ln in range(nl):
+                AB[ZS + 4 * i + s_, ln] = AB[ZW + 4 * i + s_, ln] + g * AB[TF + i, ln]
+
+
+@_njit(inline="always")
+def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB):
+    """One pass per mode: the shapes phi, phi' at the axles and the modal static loads of
+    step j, the bridge predictor w_{j-1} = Phi s_{j-1} + G_{j-1} T_{j-1} + Gamma (f_{j-1} +
+    f_j), and the bridge parts of E w and E G of the contact system (``gfac`` 0.0 without
+    interaction: the deck then feels no tyre forces, G has no bridge rows)."""
+    cf = lay[2]
+    rows = lay[0]
+    XI = rows[0]
+    DL = rows[1]
+    RHS = rows[6]
+    EG = rows[14]
+    for i in range(n):
+        for ln in range(nl):
+            AB[RHS + i, ln] = 0.0
+        for i2 in range(n):
+            for ln in range(nl):
+                AB[EG + n * i + i2, ln] = 0.0
+    for k in range(K):
+        p00 = bphi[k, 0]
+        p01 = bphi[k, 1]
+        p10 = bphi[k, 2]
+        p11 = bphi[k, 3]
+        ga = g0[k]
+        gb = g1[k]
+        for ln in range(nl):
+            fn = 0.0
+            for i in range(n):
+                phi = _horner(
+                    MB[k, cf + 4 * i, ln],
+                    MB[k, cf + 4 * i + 1, ln],
+                    MB[k, cf + 4 * i + 2, ln],
+                    MB[k, cf + 4 * i + 3, ln],
+                    AB[XI + i, ln],
+                )
+                MB[k, M_SH + i, ln] = phi
+                fn -= W_t[i] * phi
+            f = MB[k, M_FB, ln] + fn
+            MB[k, M_FB, ln] = fn
+            qk = MB[k, M_Q, ln]
+            qdk = MB[k, M_QD, ln]
+            pr = MB[k, M_PROJ, ln]  # sum_i phi_i T_i of step j-1 (zero without interaction)
+            w0 = p00 * qk + p01 * qdk + ga * pr + ga * f
+            w1 = p10 * qk + p11 * qdk + gb * pr + gb * f
+            MB[k, M_WQ, ln] = w0
+            MB[k, M_WQD, ln] = w1
+            v = AB[A_V, ln]
+            for i in range(n):
+                x = AB[XI + i, ln]
+                phi = MB[k, M_SH + i, ln]
+                c1 = MB[k, cf + 4 * i + 1, ln]
+                c2 = MB[k, cf + 4 * i + 2, ln]
+                c3 = MB[k, cf + 4 * i + 3, ln]
+                dphi = ((3.0 * c3 * x + 2.0 * c2) * x + c1) * AB[DL + i, ln]
+                al = -kc_t[i] * phi - cc_t[i] * v * dphi
+                be = -cc_t[i] * phi
+                AB[RHS + i, ln] += al * w0 + be * w1
+                e = (al * ga + be * gb) * gfac
+                for i2 in range(n):
+                    AB[EG + n * i + i2, ln] += e * MB[k, M_SH + i2, ln]
+
+
+@_njit(inline="always")
+def _static_shapes(lay, n, nl, nm2, W_t, IB, AB):
+    """Static influence lines (deflection | moment at the monitors) at the axles and the
+    running max |static deflection / moment| under the static axle loads."""
+    IL, CF, _, _, ST, _ = lay[1]
+    XI = lay[0][0]
+    for mo in range(nm2):
+        for ln in range(nl):
+            st = 0.0
+            for i in range(n):
+                p = _horner(
+                    IB[mo, CF + 4 * i, ln],
+                    IB[mo, CF + 4 * i + 1, ln],
+                    IB[mo, CF + 4 * i + 2, ln],
+                    IB[mo, CF + 4 * i + 3, ln],
+                    AB[XI + i, ln],
+                )
+                IB[mo, IL + i, ln] = p
+                st += W_t[i] * p
+            a_ = abs(st)
+            IB[mo, ST, ln] = a_ if a_ > IB[mo, ST, ln] else IB[mo, ST, ln]
+
+
+@_njit(inline="always")
+def _vehicle_solve(
+    lay, n, nl, phi4_t, gb4_t, gv4_t, kb4_t, cs_t, tb_t, ibm_t, a0_t, kc_t, cc_t, W_t, tl, AB
+):
+    """Vehicle predictor, the contact forces T_j from (I - E G) T = E w + e, the vehicle
+    states s_j = w + G T, body accelerations and tyre compressions. ``tl``: 1.0 when the
+    deck carries W - T (interaction), 0.0 when it carries W."""
+    _, _, TF, LD, RR, RDR, RHS, CMIN, FVB, FVN, BY, BYM, ZS, ZW, EG, MAT, _ = lay[0]
+    for i in range(n):
+        cs = cs_t[i]
+        kci = kc_t[i]
+        cci = cc_t[i]
+        for ln in range(nl):
+            Ti = AB[TF + i, ln]
+            fsum = AB[FVB + i, ln] + AB[FVN + i, ln]
+            for s_ in range(4):
+                acc = 0.0
+                for t_ in range(4):
+                    acc += phi4_t[16 * i + 4 * s_ + t_] * AB[ZS + 4 * i + t_, ln]
+                AB[ZW + 4 * i + s_, ln] = acc + gb4_t[4 * i + s_] * fsum + gv4_t[4 * i + s_] * Ti
+            AB[RHS + i, ln] += (
+                kci * AB[ZW + 4 * i + cs, ln]
+                + cci * AB[ZW + 4 * i + cs + 2, ln]
+                - kci * AB[RR + i, ln]
+                - cci * AB[A_V, ln] * AB[RDR + i, ln]
+            )
+    # (I - E G) T = E w + e by elimination without pivoting (diagonally dominant) and back
+    # substitution, assembled and solved in registers: every loop has a constant trip count
+    # and unrolls inside the pass over lanes
+    for ln in range(nl):
+        for r_ in range(n * n):
+            AB[MAT + r_, ln] = a0_t[r_] - AB[EG + r_, ln]
+        for col in range(n):
+            inv = 1.0 / AB[MAT + n * col + col, ln]
+            AB[MAT + n * col + col, ln] = inv
+            for r_ in range(n):
+                if r_ > col:
+                    fac = AB[MAT + n * r_ + col, ln] * inv
+                    for c_ in range(n):
+                        if c_ > col:
+                            AB[MAT + n * r_ + c_, ln] -= fac * AB[MAT + n * col + c_, ln]
+                    AB[RHS + r_, ln] -= fac * AB[RHS + col, ln]
+        for rr_ in range(n):
+            r_ = n - 1 - rr_
+            acc = AB[RHS + r_, ln]
+            for c_ in range(n):
+                if c_ > r_:
+                    acc -= AB[MAT + n * r_ + c_, ln] * AB[TF + c_, ln]
+            AB[TF + r_, ln] = acc * AB[MAT + n * r_ + r_, ln]
+    for i in range(n):
+        Wi = W_t[i]
+        tb = tb_t[i]
+        ibm = ibm_t[i]
+        for ln in range(nl):
+            Ti = AB[TF + i, ln]
+            comp = Wi - Ti
+            AB[LD + i, ln] = Wi - tl * Ti
+            AB[CMIN + i, ln] = comp if comp < AB[CMIN + i, ln] else AB[CMIN + i, ln]
+            f = AB[FVN + i, ln]
+            for s_ in range(4):
+                z = AB[ZW + 4 * i + s_, ln] + gv4_t[4 * i + s_] * Ti
+                AB[ZS + 4 * i + s_, ln] = z
+                f -= kb4_t[4 * i + s_] * z
+            f -= tb * Ti
+            y = f * ibm
+            AB[BY + i, ln] = y
+            ay = abs(y)
+            AB[BYM + i, ln] = ay if ay > AB[BYM + i, ln] else AB[BYM + i, ln]
+            AB[FVB + i, ln] = AB[FVN + i, ln]
+
+
+@_njit(inline="always")
+def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac, MB, IB, AB):
+    """Bridge states s_j = w + G_j T_j and the modal part of the monitored outputs, Y = rows
+    . q_eff with the statically corrected q_eff = q + (phi . loads) / omega^2 (``sfac`` 1.0,
+    or 0.0 without the correction), four modes per pass so that the sums stay in registers."""
+    Y = lay[1][2]
+    TF = lay[0][2]
+    LD = lay[0][3]
+    for mo in range(nm2):
+        for ln in range(nl):
+            IB[mo, Y, ln] = 0.0
+    for k in range(K):
+        ga = g0[k]
+        gb = g1[k]
+        io2 = inv_omega2[k] * sfac
+        for ln in range(nl):
+            p = 0.0
+            u = 0.0
+            for i in range(n):
+                phi = MB[k, M_SH + i, ln]
+                p += phi * AB[TF + i, ln]
+                u += phi * AB[LD + i, ln]
+            p *= gfac
+            MB[k, M_PROJ, ln] = p
+            qk = MB[k, M_WQ, ln] + ga * p
+            MB[k, M_Q, ln] = qk
+            MB[k, M_QD, ln] = MB[k, M_WQD, ln] + gb * p
+            MB[k, M_QE, ln] = qk + u * io2
+    K4 = K - K % 4
+    for k in range(0, K4, 4):
+        for mo in range(nm2):
+            r0 = out_rows[mo, k]
+            r1 = out_rows[mo, k + 1]
+            r2 = out_rows[mo, k + 2]
+            r3 = out_rows[mo, k + 3]
+            for ln in range(nl):
+                IB[mo, Y, ln] += (
+                    r0 * MB[k, M_QE, ln]
+                    + r1 * MB[k + 1, M_QE, ln]
+                    + r2 * MB[k + 2, M_QE, ln]
+                    + r3 * MB[k + 3, M_QE, ln]
+                )
+    for k in range(K4, K):
+        for mo in range(nm2):
+            r0 = out_rows[mo, k]
+            for ln in range(nl):
+                IB[mo, Y, ln] += r0 * MB[k, M_QE, ln]
+
+
+@_njit(inline="always")
+def _finish_outputs(lay, n, nl, nm2, sfac, IB, AB):
+    """The influence-line part of the statically corrected outputs and the running max."""
+    IL, _, Y, YM, _, _ = lay[1]
+    LD = lay[0][3]
+    for mo in range(nm2):
+        for ln in range(nl):
+            y = IB[mo, Y, ln]
+            u = 0.0
+            for i in range(n):
+                u += IB[mo, IL + i, ln] * AB[LD + i, ln]
+            y += u * sfac
+            IB[mo, Y, ln] = y
+            ay = abs(y)
+            IB[mo, YM, ln] = ay if ay > IB[mo, YM, ln] else IB[mo, YM, ln]
+
+
+# ------------------------------------------------------------------------------------------
+# the lock-step kernel
+# ------------------------------------------------------------------------------------------
+
+
+@_njit(nogil=True)
+def _lanes(
+    lane_t,
+    lo,
+    hi,
+    rows,
     controlled,
     x_start,
     v_start,
@@ -202,34 +834,31 @@ def _newmark_kernel(
     direction,
     nodes,
     elem_len,
-    elem_vals,
+    poly,
     K,
-    nm,
-    bridge_phi,
-    bridge_gamma,
+    bphi,
+    g0,
+    g1,
     interaction,
-    phi_ptr,
-    phi_col,
-    phi_val,
-    gam_ptr,
-    gam_col,
-    gam_val,
-    Gv,
-    veh_K,
-    veh_C,
-    dof_mass,
-    contact_dof,
-    body_dof,
-    kc,
-    cc,
-    W,
-    offsets,
-    eng_amp,
+    slot_idx,
+    phi4_t,
+    gb4_t,
+    gv4_t,
+    kb4_t,
+    cs_t,
+    tb_t,
+    ibm_t,
+    a0_t,
+    kc_t,
+    cc_t,
+    W_t,
+    off_t,
+    ea_t,
     eng_freq,
-    eng_phase,
-    lt_coef,
-    defl_rows,
-    mom_rows,
+    ep_t,
+    lt_t,
+    out_rows,
+    mon_t,
     inv_omega2,
     static_corr,
     road_vals,
@@ -239,7 +868,6 @@ def _newmark_kernel(
     amps,
     phases,
     wavenum,
-    rows,
     w_prev,
     T_state,
     s_out,
@@ -247,336 +875,304 @@ def _newmark_kernel(
     chunk_max,
     chunk_static,
     chunk_mincomp,
-    Y_hist,
-    T_hist,
-    s_hist,
-    keep_outputs,
-    keep_states,
+    finite,
 ):
-    """Advance the crossings ``rows`` by m steps (see module docstring). Arrays are updated
-    in place for those rows: w_prev, T_state (carried predictor and forces), s_out (final
-    states), mon_out (B, 2 nm) last monitored outputs, chunk_max (B, c) max |Y|, chunk_static
-    (B, 2 nm) max |static deflection / moment|, chunk_mincomp (B, n) min tyre compression,
-    and the histories when kept."""
-    B = w_prev.shape[0]
-    S = w_prev.shape[1]
-    n = offsets.shape[0]
-    nv = dof_mass.shape[0]
-    C = elem_vals.shape[2]
-    c_out = 2 * nm + n
-    L = nodes[-1]
-    road_n = road_vals.shape[1]
-    # scratch buffers, one slice per crossing (allocations inside a parallel loop would
-    # themselves become nested parallel regions)
-    phi_b = np.zeros((B, n, K))
-    dphi_b = np.zeros((B, n, K))
-    il_b = np.zeros((B, n, C - K))
-    phin_b = np.zeros((B, n, K))
-    dphin_b = np.zeros((B, n, K))
-    iln_b = np.zeros((B, n, C - K))
-    mat_b = np.zeros((B, n, n))
-    vec_b = np.zeros((B, 6, max(n, c_out)))
-    big_b = np.zeros((B, 9, max(S, K, nv)))
-    for bi in _prange(rows.shape[0]):
-        b = rows[bi]
-        phi = phi_b[b]
-        dphi = dphi_b[b]
-        il = il_b[b]
-        phi_n = phin_b[b]
-        dphi_n = dphin_b[b]
-        il_n = iln_b[b]
-        Mat = mat_b[b]
-        work = vec_b[b]
-        P = work[0, :n]
-        P_n = work[1, :n]
-        T = work[2, :n]
-        rhs = work[3, :n]
-        loads = work[4, :n]
-        Y = work[5, :c_out]
-        big = big_b[b]
-        fb = big[0, :K]
-        fv = big[1, :nv]
-        fb_n = big[2, :K]
-        fv_n = big[3, :nv]
-        GT = big[4, :S]
-        s = big[5, :S]
-        w = big[6, :S]
-        proj = big[7, :K]
-        q_eff = big[8, :K]
-        # ---- step 0: s_0 = w_{-1} + G_0 T_0, then w_0 = Phi s_0 + G_0 T_0 + g_0
-        x, _, t, a_eff = _kin(controlled, x_start[b], v_start[b], accel[b], step0[b], 0, dt)
-        _step_shapes(
-            x, n, offsets, direction, L, nodes, elem_len, elem_vals, K, C, phi, dphi, il, P
-        )
-        _known_forces(
-            n, K, nv, phi, W, body_dof, eng_amp, eng_freq, eng_phase, lt_coef, t, a_eff, fb, fv
-        )
-        for i in range(n):
-            T[i] = T_state[b, i]
-        for r_ in range(S):
-            w[r_] = w_prev[b, r_]
-        # G T
+    """Advance the crossings ``rows[lo:hi]`` by m steps in lock-step (module docstring) on
+    ``len(lane_t)`` lanes, a compile-time constant like the axle and output counts (tuple
+    lengths), so that LLVM sees fixed strides and trip counts. Lanes beyond ``hi - lo``
+    repeat the last crossing and are not written back."""
+    nl = len(lane_t)
+    nb = hi - lo
+    n = len(W_t)
+    nm2 = len(mon_t)
+    NP = nl + 8
+    two_pi_f = 2.0 * np.pi * eng_freq
+    gfac = 1.0 if interaction else 0.0
+    sfac = 1.0 if static_corr else 0.0
+    tl = gfac
+    engine = False
+    for i in range(n):
+        if ea_t[i] != 0.0:
+            engine = True
+    lay = (_a_rows(n), _i_rows(n), _m_cf(n))  # workspace row offsets, passed to the passes
+    ab = lay[0]
+    TF, CMIN, FVB, FVN, BYM, ZS, ZW, FA = ab[2], ab[7], ab[8], ab[9], ab[11], ab[12], ab[13], ab[16]
+    _, _, I_Y, I_YM, I_ST, FI = lay[1]
+    FM = lay[2] + 4 * n
+    # ---- per-lane inputs (lanes beyond the block repeat its last crossing)
+    lane_row = np.empty(nl, dtype=np.int64)
+    x0 = np.empty(nl)
+    v0 = np.empty(nl)
+    acc = np.empty(nl)
+    tstop = np.empty(nl)
+    st0 = np.empty(nl)
+    for ln in range(nl):
+        b = rows[lo + min(ln, nb - 1)]
+        lane_row[ln] = b
+        x0[ln] = x_start[b]
+        v0[ln] = v_start[b]
+        acc[ln] = accel[b]
+        st0[ln] = step0[b]
+        tstop[ln] = -v0[ln] / acc[ln] if acc[ln] < 0.0 else np.inf
+    # ---- workspaces (zero: off-deck coefficients, zero maxima) and lane caches
+    MB = np.zeros((K, FM, NP))
+    IB = np.zeros((nm2, FI, NP))
+    AB = np.zeros((FA, NP))
+    ecur = np.full((n, nl), -1, dtype=np.int64)
+    elo = np.full((n, nl), np.inf)  # the element (or off-deck range) an axle is in: [elo, ehi)
+    ehi = np.full((n, nl), -np.inf)
+    xb = np.zeros((n, nl))
+    le = np.ones((n, nl))
+    moved = np.zeros(nl, dtype=np.bool_)
+    rcell = np.full((n, nl), np.nan)  # road-table cell under each axle (as float), nan = none
+    rv = np.zeros((6, n, nl))
+    roff = np.zeros((n, nl), dtype=np.bool_)
+    for ln in range(nl):
+        b = lane_row[ln]
         for k in range(K):
-            acc = 0.0
-            if interaction:
-                for i in range(n):
-                    acc += phi[i, k] * T[i]
-            proj[k] = acc
-        for k in range(K):
-            GT[k] = bridge_gamma[k, 0] * proj[k]
-            GT[K + k] = bridge_gamma[k, 1] * proj[k]
-        for r_ in range(2 * nv):
-            acc = 0.0
-            for i in range(n):
-                acc += Gv[r_, i] * T[i]
-            GT[2 * K + r_] = acc
-        for r_ in range(S):
-            s[r_] = w[r_] + GT[r_]
-        for j in range(1, m + 1):
-            # kinematics and shapes at step j (the "next" step of the previous iteration)
-            xj, vj, tj, aj = _kin(controlled, x_start[b], v_start[b], accel[b], step0[b], j, dt)
-            _step_shapes(
-                xj,
-                n,
-                offsets,
-                direction,
-                L,
-                nodes,
-                elem_len,
-                elem_vals,
-                K,
-                C,
-                phi_n,
-                dphi_n,
-                il_n,
-                P_n,
-            )
-            _known_forces(
-                n,
-                K,
-                nv,
-                phi_n,
-                W,
-                body_dof,
-                eng_amp,
-                eng_freq,
-                eng_phase,
-                lt_coef,
-                tj,
-                aj,
-                fb_n,
-                fv_n,
-            )
-            # w_{j-1} = Phi s_{j-1} + G_{j-1} T_{j-1} + Gamma (f_{j-1} + f_j)
-            for k in range(K):
-                q = s[k]
-                qd = s[K + k]
-                f = fb[k] + fb_n[k]
-                w[k] = (
-                    bridge_phi[k, 0, 0] * q
-                    + bridge_phi[k, 0, 1] * qd
-                    + GT[k]
-                    + bridge_gamma[k, 0] * f
-                )
-                w[K + k] = (
-                    bridge_phi[k, 1, 0] * q
-                    + bridge_phi[k, 1, 1] * qd
-                    + GT[K + k]
-                    + bridge_gamma[k, 1] * f
-                )
-            # vehicle block: the axles are independent, so Phi_v and Gamma_v are sparse
-            for r_ in range(2 * nv):
-                acc = 0.0
-                for p_ in range(phi_ptr[r_], phi_ptr[r_ + 1]):
-                    acc += phi_val[p_] * s[2 * K + phi_col[p_]]
-                for p_ in range(gam_ptr[r_], gam_ptr[r_ + 1]):
-                    d = gam_col[p_]
-                    acc += gam_val[p_] * (fv[d] + fv_n[d])
-                w[2 * K + r_] = acc + GT[2 * K + r_]
-            # advance the per-step buffers: step j becomes current
-            for i in range(n):
-                P[i] = P_n[i]
-                for k in range(K):
-                    phi[i, k] = phi_n[i, k]
-                    dphi[i, k] = dphi_n[i, k]
-                for c_ in range(C - K):
-                    il[i, c_] = il_n[i, c_]
-            for k in range(K):
-                fb[k] = fb_n[k]
-            for d in range(nv):
-                fv[d] = fv_n[d]
-            if j == m:
-                for r_ in range(S):
-                    w_prev[b, r_] = w[r_]
-            # contact forces: (I - E G) T = E w + e, with E_i = [-k phi - c v phi', -c phi, ..]
-            # and the bridge rows of G_l = [gamma_q phi_l, gamma_v phi_l]
-            for i in range(n):
-                aq = 0.0
-                bq = 0.0
-                cq = 0.0
-                for k in range(K):
-                    aq += phi[i, k] * w[k]
-                    bq += dphi[i, k] * w[k]
-                    cq += phi[i, k] * w[K + k]
-                cd = contact_dof[i]
-                if road_smooth:
-                    rr = 0.0
-                    drr = 0.0
-                else:
-                    rr, drr = _road(
-                        P[i], b, road_vals, road_x0, road_h, road_n, amps, phases, wavenum
-                    )
-                rhs[i] = (
-                    -kc[i] * aq
-                    - cc[i] * vj * bq
-                    - cc[i] * cq
-                    + kc[i] * w[2 * K + cd]
-                    + cc[i] * w[2 * K + nv + cd]
-                    - kc[i] * rr
-                    - cc[i] * vj * drr
-                )
-                if interaction:
-                    for k in range(K):
-                        proj[k] = (-kc[i] * phi[i, k] - cc[i] * vj * dphi[i, k]) * bridge_gamma[
-                            k, 0
-                        ] - cc[i] * phi[i, k] * bridge_gamma[k, 1]
-                for l_ in range(n):
-                    acc = kc[i] * Gv[cd, l_] + cc[i] * Gv[nv + cd, l_]
-                    if interaction:
-                        for k in range(K):
-                            acc += proj[k] * phi[l_, k]
-                    Mat[i, l_] = (1.0 if i == l_ else 0.0) - acc
-            # solve the n x n system (Gaussian elimination, partial pivoting)
-            for col in range(n):
-                piv = col
-                best = abs(Mat[col, col])
-                for r_ in range(col + 1, n):
-                    if abs(Mat[r_, col]) > best:
-                        best = abs(Mat[r_, col])
-                        piv = r_
-                if piv != col:
-                    for c_ in range(n):
-                        tmp = Mat[col, c_]
-                        Mat[col, c_] = Mat[piv, c_]
-                        Mat[piv, c_] = tmp
-                    tmp = rhs[col]
-                    rhs[col] = rhs[piv]
-                    rhs[piv] = tmp
-                for r_ in range(col + 1, n):
-                    fac = Mat[r_, col] / Mat[col, col]
-                    for c_ in range(col, n):
-                        Mat[r_, c_] -= fac * Mat[col, c_]
-                    rhs[r_] -= fac * rhs[col]
-            for r_ in range(n - 1, -1, -1):
-                acc = rhs[r_]
-                for c_ in range(r_ + 1, n):
-                    acc -= Mat[r_, c_] * T[c_]
-                T[r_] = acc / Mat[r_, r_]
-            # s_j = w_{j-1} + G_j T_j
-            for k in range(K):
-                acc = 0.0
-                if interaction:
-                    for i in range(n):
-                        acc += phi[i, k] * T[i]
-                proj[k] = acc
-            for k in range(K):
-                GT[k] = bridge_gamma[k, 0] * proj[k]
-                GT[K + k] = bridge_gamma[k, 1] * proj[k]
-            for r_ in range(2 * nv):
-                acc = 0.0
-                for i in range(n):
-                    acc += Gv[r_, i] * T[i]
-                GT[2 * K + r_] = acc
-            for r_ in range(S):
-                s[r_] = w[r_] + GT[r_]
-            # outputs: deflection | moment at the monitors (statically corrected) | body acc.
-            # The dropped modes' quasi-static share: sum_i (IL_i + phi_i . residual) load_i,
-            # with residual = rows / omega^2, i.e. rows . (q + p / omega^2) + sum_i IL_i load_i
-            for k in range(K):
-                q_eff[k] = s[k]
-            if static_corr:
-                for i in range(n):
-                    loads[i] = W[i] - T[i] if interaction else W[i]
-                for k in range(K):
-                    acc = 0.0
-                    for i in range(n):
-                        acc += phi[i, k] * loads[i]
-                    q_eff[k] += acc * inv_omega2[k]
-            for mo in range(nm):
-                dsum = 0.0
-                msum = 0.0
-                for k in range(K):
-                    dsum += defl_rows[mo, k] * q_eff[k]
-                    msum += mom_rows[mo, k] * q_eff[k]
-                Y[mo] = dsum
-                Y[nm + mo] = msum
-            if static_corr:
-                for i in range(n):
-                    for col in range(2 * nm):
-                        Y[col] += il[i, col] * loads[i]
-            for a_ in range(n):
-                bd = body_dof[a_]
-                f = fv[bd]
-                for d in range(nv):
-                    f -= veh_K[bd, d] * s[2 * K + d] + veh_C[bd, d] * s[2 * K + nv + d]
-                for i in range(n):
-                    if contact_dof[i] == bd:
-                        f -= T[i]
-                Y[2 * nm + a_] = f / dof_mass[bd]
-            for col in range(c_out):
-                ay = abs(Y[col])
-                if ay > chunk_max[b, col]:
-                    chunk_max[b, col] = ay
-            for col in range(2 * nm):
-                st = 0.0
-                for i in range(n):
-                    st += W[i] * il[i, col]
-                st = abs(st)
-                if st > chunk_static[b, col]:
-                    chunk_static[b, col] = st
-            for i in range(n):
-                comp = W[i] - T[i]
-                if comp < chunk_mincomp[b, i]:
-                    chunk_mincomp[b, i] = comp
-            if keep_outputs:
-                for col in range(c_out):
-                    Y_hist[j - 1, b, col] = Y[col]
-            if keep_outputs or keep_states:
-                for i in range(n):
-                    T_hist[j - 1, b, i] = T[i]
-            if keep_states:
-                for r_ in range(S):
-                    s_hist[j - 1, b, r_] = s[r_]
-        for r_ in range(S):
-            s_out[b, r_] = s[r_]
+            MB[k, M_WQ, ln] = w_prev[b, k]
+            MB[k, M_WQD, ln] = w_prev[b, K + k]
         for i in range(n):
-            T_state[b, i] = T[i]
-        for col in range(2 * nm):
-            mon_out[b, col] = Y[col]
+            AB[TF + i, ln] = T_state[b, i]
+            AB[CMIN + i, ln] = np.inf
+            for s_ in range(4):
+                r_ = slot_idx[i, s_]
+                if r_ >= 0:
+                    AB[ZW + 4 * i + s_, ln] = w_prev[b, 2 * K + r_]
+
+    for j in range(m + 1):
+        _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB)
+        _track_elements(
+            lay,
+            n,
+            nl,
+            K,
+            off_t,
+            direction,
+            nodes,
+            elem_len,
+            poly,
+            ecur,
+            elo,
+            ehi,
+            xb,
+            le,
+            moved,
+            MB,
+            IB,
+            AB,
+        )
+        _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB)
+        if j == 0:
+            _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB)
+            for i in range(n):
+                for ln in range(nl):
+                    AB[FVB + i, ln] = AB[FVN + i, ln]
+            continue
+        if not road_smooth:
+            _road(
+                lay,
+                n,
+                nl,
+                off_t,
+                lane_row,
+                road_vals,
+                road_x0,
+                road_h,
+                amps,
+                phases,
+                wavenum,
+                rcell,
+                rv,
+                roff,
+                AB,
+            )
+        _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
+        _static_shapes(lay, n, nl, nm2, W_t, IB, AB)
+        _vehicle_solve(
+            lay,
+            n,
+            nl,
+            phi4_t,
+            gb4_t,
+            gv4_t,
+            kb4_t,
+            cs_t,
+            tb_t,
+            ibm_t,
+            a0_t,
+            kc_t,
+            cc_t,
+            W_t,
+            tl,
+            AB,
+        )
+        if j == m:  # the predictor that continues from s_m is w_{m-1}
+            for ln in range(nb):
+                b = lane_row[ln]
+                for k in range(K):
+                    w_prev[b, k] = MB[k, M_WQ, ln]
+                    w_prev[b, K + k] = MB[k, M_WQD, ln]
+                for i in range(n):
+                    for s_ in range(4):
+                        r_ = slot_idx[i, s_]
+                        if r_ >= 0:
+                            w_prev[b, 2 * K + r_] = AB[ZW + 4 * i + s_, ln]
+        _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac, MB, IB, AB)
+        _finish_outputs(lay, n, nl, nm2, sfac, IB, AB)
+    # ---- results: states by row, chunk extremes by position in ``rows``
+    for ln in range(nb):
+        b = lane_row[ln]
+        pos = lo + ln
+        ok = True
+        for k in range(K):
+            q = MB[k, M_Q, ln]
+            qd = MB[k, M_QD, ln]
+            s_out[b, k] = q
+            s_out[b, K + k] = qd
+            ok &= np.isfinite(q) & np.isfinite(qd)
+        for i in range(n):
+            for s_ in range(4):
+                r_ = slot_idx[i, s_]
+                if r_ >= 0:
+                    z = AB[ZS + 4 * i + s_, ln]
+                    s_out[b, 2 * K + r_] = z
+                    ok &= np.isfinite(z)
+            t_ = AB[TF + i, ln]
+            T_state[b, i] = t_
+            ok &= np.isfinite(t_)
+            chunk_mincomp[pos, i] = AB[CMIN + i, ln]
+            chunk_max[pos, nm2 + i] = AB[BYM + i, ln]
+        for mo in range(nm2):
+            mon_out[b, mo] = IB[mo, I_Y, ln]
+            chunk_static[pos, mo] = IB[mo, I_ST, ln]
+            chunk_max[pos, mo] = IB[mo, I_YM, ln]
+        finite[pos] = ok
 
 
-def _compiled(name: str, parallel: bool):
-    """A numba compilation of the kernel under its own name (separate on-disk cache)."""
-    fn = types.FunctionType(
-        _newmark_kernel.__code__.replace(co_name=name, co_qualname=name),
-        _newmark_kernel.__globals__,
-        name,
-    )
-    fn.__qualname__ = name
-    return numba.njit(cache=True, fastmath=_FASTMATH, parallel=parallel)(fn)
+# ------------------------------------------------------------------------------------------
+# drivers
+# ------------------------------------------------------------------------------------------
 
 
-if AVAILABLE:
-    _serial = _compiled("newmark_kernel_serial", False)
-    _parallel = _compiled("newmark_kernel_parallel", True)
-else:  # pragma: no cover
-    _serial = _parallel = _newmark_kernel
+@_njit(nogil=True)
+def _serial(rows, lane_t, *args):
+    """Lock-step blocks of ``len(lane_t)`` crossings, one after the other."""
+    nb = rows.shape[0]
+    nl = len(lane_t)
+    for lo in range(0, nb, nl):
+        _lanes(lane_t, lo, min(lo + nl, nb), rows, *args)
 
-#: batches at least this large use every core (numba's thread pool)
-PARALLEL_BATCH = 32
+
+_LANE_TUPLES: dict[int, tuple] = {}
 
 
-def newmark_kernel(*args) -> None:
-    """Run the kernel, serial for small batches, multi-threaded for large ones."""
-    batch = args[47].shape[0]  # rows
-    (_parallel if batch >= PARALLEL_BATCH else _serial)(*args)
+def _lanes_of(width: int) -> tuple:
+    """The lane-count token of the compiled kernel for blocks of ``width`` crossings."""
+    t = _LANE_TUPLES.get(width)
+    if t is None:
+        t = _LANE_TUPLES[width] = (0,) * width
+    return t
+
+
+def plan(batch: int) -> list[tuple[int, int, int]]:
+    """How a batch is cut: entries (start, stop, lanes) run positions start:stop in blocks
+    of ``lanes`` crossings. Wide entries are one lock-step block of :data:`LANES` crossings
+    each (the last padded when it holds at least :data:`SCALAR_BELOW`); a smaller remainder
+    runs in one-lane blocks, which compile to straight scalar code."""
+    wide = LANES
+    n_wide = batch // wide * wide
+    rest = batch - n_wide
+    if rest >= SCALAR_BELOW:
+        n_wide = batch
+    out = [(lo, min(lo + wide, n_wide), wide) for lo in range(0, n_wide, wide)]
+    if n_wide < batch:
+        out.append((n_wide, batch, 1))
+    return out
+
+
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=THREADS - 1, thread_name_prefix="vbi-kernel")
+    return _POOL
+
+
+def _forget_pool() -> None:
+    """A forked child has none of the parent's threads: start its own pool when needed."""
+    global _POOL
+    _POOL = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool)
+
+
+def split(blocks: list[tuple[int, int, int]]) -> tuple[list, list]:
+    """Two contiguous groups of the entries of :func:`plan` with about equal work (a crossing
+    of a one-lane block costs about :data:`NARROW_COST` lanes of a wide block)."""
+
+    def cost(lo, hi, width):
+        return float(width) if width > 1 else NARROW_COST * (hi - lo)
+
+    total = sum(cost(*b) for b in blocks)
+    first: list = []
+    done = 0.0
+    for k, (lo, hi, width) in enumerate(blocks):
+        c = cost(lo, hi, width)
+        if done + c <= total / 2:
+            first.append((lo, hi, width))
+            done += c
+            continue
+        if width == 1:  # cut the one-lane entry at the balancing crossing
+            cut = lo + round((total / 2 - done) / NARROW_COST)
+            if cut > lo:
+                first.append((lo, cut, 1))
+            rest = [(cut, hi, 1)] if cut < hi else []
+            return first, rest + blocks[k + 1 :]
+        if total / 2 - done > done + c - total / 2:  # closer to balanced with it
+            first.append((lo, hi, width))
+            k += 1
+        return first, blocks[k:]
+    return first, []
+
+
+def newmark_kernel(rows, kinematics, model, road, state, chunk, threads: int | None = None) -> None:
+    """Advance the crossings ``rows`` by m steps, in place.
+
+    ``kinematics`` = (controlled, x_start, v_start, accel, step0, dt, m, direction), arrays
+    (B,); ``model`` = :func:`model_arrays`; ``road`` = (values, x0, spacing, smooth,
+    amplitudes, phases, wavenumbers) of the :class:`~vbi_env.core.road.RoadTable`;
+    ``state`` = (w_prev, T, s_out, mon_out), arrays (B, ...) of which the rows ``rows`` are
+    updated: the carried predictor and forces, the final states and the last monitored
+    outputs (B, 2 nm); ``chunk`` = (chunk_max, chunk_static, chunk_min, finite), arrays
+    (len(rows), ...) written for each position in ``rows``: max |Y| (c), max |static
+    deflection / moment| (2 nm) and min tyre compression (n) over the chunk, and whether the
+    final state and forces are finite. ``threads``: at most this many threads (default
+    :data:`THREADS`) share the work when there is enough of it (:data:`THREAD_WORK`).
+    """
+    head = (*kinematics, *model, *road, *state)
+
+    def run(blocks):
+        for lo, hi, width in blocks:
+            _serial(rows[lo:hi], _lanes_of(width), *head, *(c[lo:hi] for c in chunk))
+
+    blocks = plan(rows.shape[0])
+    threads = THREADS if threads is None else max(1, int(threads))
+    work = sum(w if w > 1 else NARROW_COST * (hi - lo) for lo, hi, w in blocks) * kinematics[6]
+    if threads < 2 or work < THREAD_WORK:
+        run(blocks)
+        return
+    # two threads on disjoint rows (the compiled kernel releases the GIL)
+    mine, theirs = split(blocks)
+    if not mine or not theirs:
+        run(blocks)
+        return
+    job = _pool().submit(run, theirs)
+    try:
+        run(mine)
+    finally:
+        job.result()

@@ -60,7 +60,8 @@ def check_time_step(model: CoupledModel, speed: float, road_model=None) -> None:
     """Warn (:class:`DtWarning`) when dt resolves an excitation with fewer than 10 steps.
 
     Excitations: the vehicle's highest natural frequency, the wheel passing rate of the
-    shortest road wavelength (speed / wavelength), and the first bridge mode. Retained bridge
+    shortest road wavelength (speed / wavelength), the engine excitation frequency (when the
+    engine is on), and the first bridge mode. Retained bridge
     modes above these respond quasi-statically, which the A-stable trapezoidal rule reproduces
     at any step, so they do not trigger the warning.
     """
@@ -68,16 +69,16 @@ def check_time_step(model: CoupledModel, speed: float, road_model=None) -> None:
     f_road = 0.0
     if road_model is not None and not road_model.smooth:
         f_road = speed / road_model.shortest_wavelength
+    f_engine = model.vehicle.engine_frequency if model.vehicle.has_engine else 0.0
     f1 = float(model.omega[0] / (2 * np.pi))
-    f_exc = max(f_veh, f_road, f1)
+    sources = {
+        "the wheel passing rate of the shortest road wavelength": f_road,
+        "the vehicle's highest natural frequency": f_veh,
+        "the engine excitation frequency": f_engine,
+        "the first bridge mode": f1,
+    }
+    which, f_exc = max(sources.items(), key=lambda item: item[1])
     if model.dt > 1.0 / (10.0 * f_exc):
-        which = (
-            "the wheel passing rate of the shortest road wavelength"
-            if f_exc == f_road
-            else "the vehicle's highest natural frequency"
-            if f_exc == f_veh
-            else "the first bridge mode"
-        )
         warnings.warn(
             f"dt = {model.dt:g} s gives fewer than 10 steps per period at {f_exc:.3g} Hz "
             f"({which}); results may be inaccurate",
@@ -283,17 +284,10 @@ class CoupledModel:
         }
         if self.dense_phi:
             self.phi_and_outputs = np.ascontiguousarray(np.concatenate([self.PhiT, R], axis=1))
-        #: extra arrays of the compiled kernel (vbi_env.core.kernels)
-        from vbi_env.core.kernels import csr
+        #: per-model constants of the compiled kernels (vbi_env.core.kernels)
+        from vbi_env.core.kernels import model_arrays
 
-        self.kernel_arrays = {
-            "vehicle_phi_csr": csr(self.vehicle_phi),
-            "vehicle_gamma_csr": csr(self.vehicle_gamma),
-            "nodes": self.bridge.nodes,
-            "elem_len": self.bridge.element_length,
-            "load_transfer": self.vehicle.load_transfer(1.0),
-            "inv_omega2": 1.0 / self.omega**2,
-        }
+        self.kernel_arrays = model_arrays(self)
 
     def output_terms(self, coef: StepCoefficients) -> tuple[np.ndarray, np.ndarray]:
         """Per-step force map RT (Bk, m+1, n, c) and constant (Bk, m+1, c) of the outputs:
@@ -344,8 +338,18 @@ class CoupledModel:
 
     def deck_position(self, path: np.ndarray, direction: int = 1) -> np.ndarray:
         """Deck coordinate (m from the deck start) of a path coordinate (m travelled from the
-        entrance the vehicle drives towards): x = p forwards, x = L - p in reverse."""
-        return path if direction == 1 else self.bridge.length - path
+        entrance the vehicle drives towards): x = p forwards, x = L - p in reverse.
+
+        In reverse, a path position off the deck (p < 0 or p > L) maps off the deck even where
+        L - p rounds onto it (p = -2e-16 gives L - p = L): whether an axle is on the deck is
+        decided on the path coordinate in both directions, so that a reverse crossing is
+        exactly the mirror of the forward crossing of the mirrored deck."""
+        if direction == 1:
+            return path
+        L = self.bridge.length
+        x = L - np.asarray(path, dtype=float)
+        x = np.where(path < 0.0, np.maximum(x, np.nextafter(L, np.inf)), x)
+        return np.where(path > L, np.minimum(x, -np.finfo(float).smallest_subnormal), x)
 
     def coefficients(self, x_front, speed, time, accel, direction: int = 1) -> StepCoefficients:
         """Coefficients for steps j = 0..m from kinematics arrays of shape (Bk, m+1).

@@ -302,7 +302,7 @@ class Simulator:
         """The compiled per-crossing kernel: requested, or automatic for small or
         desynchronised batches (the shared-kinematics GEMM path is faster for large ones)."""
         backend = self.model.solver.backend
-        if backend == "numpy" or not kernels.AVAILABLE:
+        if backend == "numpy" or not kernels.AVAILABLE or self.model.kernel_arrays is None:
             return False
         if self.integrator != "newmark" or self.unilateral or self.logic_control:
             return False
@@ -336,109 +336,77 @@ class Simulator:
 
     def _advance_kernel(self, m_steps: int, accel, x, v, a, rows) -> ChunkResponse:
         """The compiled kernel on ``rows`` (all if None); x, v, a are the kinematics of those
-        rows from :meth:`_kinematics`."""
+        rows from :meth:`_kinematics`. Nothing changes when a state turns non-finite."""
         model, B = self.model, self.batch
-        veh = model.vehicle
         controlled = self.controlled and accel is not None
         if controlled:
-            x_start, acc = self.x.copy(), np.asarray(accel, dtype=float).copy()
+            x_start, acc = self.x, np.ascontiguousarray(accel, dtype=float)
         else:
-            x_start, acc = self.x_origin.copy(), np.zeros(B)
+            x_start, acc = self.x_origin, np.zeros(B)
         sel = np.arange(B) if rows is None else rows
+        nb = len(sel)
         roads = self.roads
         nm, n = model.n_monitor, model.n_axles
-        c = 2 * nm + n
-        chunk_max = np.zeros((B, c))
-        chunk_static = np.zeros((B, 2 * nm))
-        chunk_min = np.full((B, n), np.inf)
+        chunk_max = np.empty((nb, 2 * nm + n))
+        chunk_static = np.empty((nb, 2 * nm))
+        chunk_min = np.empty((nb, n))
+        finite = np.empty(nb, dtype=np.bool_)
         s_out = self.s.copy()
         mon_out = self.monitored.copy()
         T_new = self.T.copy()
         w_new = self.w_prev.copy()
-        dummy3 = np.zeros((0, 0, 0))
-        k = model.kernel_arrays
         kernels.newmark_kernel(
-            controlled,
-            x_start,
-            self.speed.copy(),
-            acc,
-            self.step.copy(),
-            model.dt,
-            m_steps,
-            self.direction,
-            k["nodes"],
-            k["elem_len"],
-            model.element_values,
-            model.n_modes,
-            nm,
-            model.bridge_phi,
-            model.bridge_gamma,
-            model.interaction,
-            *k["vehicle_phi_csr"],
-            *k["vehicle_gamma_csr"],
-            model.G_vehicle,
-            veh.stiffness,
-            veh.damping,
-            veh.dof_mass,
-            veh.contact_dof,
-            veh.body_dof,
-            model.contact_stiffness,
-            model.contact_damping,
-            model.static_loads,
-            veh.axle_offsets,
-            veh.engine_amplitude,
-            veh.engine_frequency,
-            veh.engine_phase,
-            k["load_transfer"],
-            model.deflection_rows,
-            model.moment_rows,
-            k["inv_omega2"],
-            model.static_correction,
-            roads.kernel_values,
-            roads.x0,
-            roads.spacing,
-            roads.smooth,
-            roads.amplitudes,
-            roads.phases,
-            roads.wavenumbers,
             sel,
-            w_new,
-            T_new,
-            s_out,
-            mon_out,
-            chunk_max,
-            chunk_static,
-            chunk_min,
-            dummy3,
-            dummy3,
-            dummy3,
-            False,
-            False,
+            (controlled, x_start, self.speed, acc, self.step, model.dt, m_steps, self.direction),
+            model.kernel_arrays,
+            (
+                roads.kernel_values,
+                roads.x0,
+                roads.spacing,
+                roads.smooth,
+                roads.amplitudes,
+                roads.phases,
+                roads.wavenumbers,
+            ),
+            (w_new, T_new, s_out, mon_out),
+            (chunk_max, chunk_static, chunk_min, finite),
         )
-        self._check_finite(s_out, T_new, m_steps, rows)
+        if not finite.all():
+            self._check_finite(s_out, T_new, m_steps, rows)  # raises NonFiniteStateError
         run = self.running
-        cols = model.output_columns
-        cm = chunk_max[sel]
-        run.dynamic_deflection[sel] = np.maximum(
-            run.dynamic_deflection[sel], cm[:, cols["deflection"]]
-        )
-        run.dynamic_moment[sel] = np.maximum(run.dynamic_moment[sel], cm[:, cols["bending_moment"]])
-        run.max_body_acceleration[sel] = np.maximum(
-            run.max_body_acceleration[sel], cm[:, cols["body_acceleration"]]
-        )
-        run.static_deflection[sel] = np.maximum(run.static_deflection[sel], chunk_static[sel, :nm])
-        run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[sel, nm:])
-        run.min_contact_force[sel] = np.minimum(run.min_contact_force[sel], chunk_min[sel])
+        defl = chunk_max[:, :nm]
+        body = chunk_max[:, 2 * nm :]
+        if rows is None:  # in place on the whole batch
+            np.maximum(run.dynamic_deflection, defl, out=run.dynamic_deflection)
+            np.maximum(run.dynamic_moment, chunk_max[:, nm : 2 * nm], out=run.dynamic_moment)
+            np.maximum(run.max_body_acceleration, body, out=run.max_body_acceleration)
+            np.maximum(run.static_deflection, chunk_static[:, :nm], out=run.static_deflection)
+            np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
+            np.minimum(run.min_contact_force, chunk_min, out=run.min_contact_force)
+            self.step += m_steps
+            self.x[:] = x[:, -1]
+            self.speed[:] = v[:, -1]
+            if controlled:
+                self.accel[:] = a[:, -2]
+        else:
+            run.dynamic_deflection[sel] = np.maximum(run.dynamic_deflection[sel], defl)
+            run.dynamic_moment[sel] = np.maximum(run.dynamic_moment[sel], chunk_max[:, nm : 2 * nm])
+            run.max_body_acceleration[sel] = np.maximum(run.max_body_acceleration[sel], body)
+            run.static_deflection[sel] = np.maximum(
+                run.static_deflection[sel], chunk_static[:, :nm]
+            )
+            run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[:, nm:])
+            run.min_contact_force[sel] = np.minimum(run.min_contact_force[sel], chunk_min)
+            self.step[sel] += m_steps
+            self.x[sel] = x[:, -1]
+            self.speed[sel] = v[:, -1]
+            if controlled:
+                self.accel[sel] = a[:, -2]
         self.s, self.T, self.w_prev, self.monitored = s_out, T_new, w_new, mon_out
-        self.step[sel] += m_steps
-        self.x[sel] = x[:, -1]
-        self.speed[sel] = v[:, -1]
-        if controlled:
-            self.accel[sel] = a[:, -2]
         resp = ChunkResponse(
-            max_deflection=chunk_max[sel][:, cols["deflection"]],
-            max_body_acceleration=chunk_max[sel][:, cols["body_acceleration"]],
-            min_contact_force=chunk_min[sel],
+            max_deflection=defl,
+            max_body_acceleration=body,
+            min_contact_force=chunk_min,
         )
         self.last_response = resp
         return resp

@@ -1,0 +1,128 @@
+"""Time the compiled Newmark kernel (numba) per crossing-step.
+
+    python scripts/bench_kernel.py                  # batches 1 and 64, 50 steps per call
+    python scripts/bench_kernel.py --batch 1 8 64 256 --repeat 9
+    python scripts/bench_kernel.py --compile        # first-call compile time (empty cache)
+
+For each batch: a controlled :class:`~vbi_env.core.Simulator` (class C road, the default
+bridge and truck, ``backend="numba"``), its axles on the deck, and one call of ``--steps``
+steps repeated. Reported per crossing-step: the bare kernel on one thread (best wall time
+and its thread CPU time) and on ``kernels.THREADS`` threads (best wall time), and the whole
+``Simulator.advance``. The machine may be shared: the load average is printed with the
+figures, and the best of ``--repeat`` runs of ``--calls`` calls is taken.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from vbi_env.core import build_road, kernels
+from vbi_env.core.simulate import build_model
+from vbi_env.core.simulator import Simulator
+
+
+def make_sim(batch: int, x0: float = 10.0, modes=None) -> Simulator:
+    solver = {"backend": "numba"}
+    if modes is not None:
+        solver["modes"] = modes
+    model = build_model(None, None, solver)
+    rm = build_road("C")
+    sim = Simulator(model, rm, batch, x_min=-70.0, x_max=400.0, controlled=True)
+    profiles = [rm.sample(np.random.default_rng(s)) for s in range(batch)]
+    sim.reset(profiles, x0, np.linspace(10.0, 14.0, batch))
+    return sim
+
+
+def kernel_call(sim: Simulator, steps: int):
+    """The arguments of the kernel call that ``sim.advance(steps)`` makes."""
+    captured = {}
+    real = kernels.newmark_kernel
+
+    def grab(*args, **kw):
+        captured["args"] = args
+        real(*args, **kw)
+
+    kernels.newmark_kernel = grab
+    try:
+        sim.advance(steps, accel=np.full(sim.batch, 0.1))
+    finally:
+        kernels.newmark_kernel = real
+    return captured["args"]
+
+
+def best(fn, calls: int, repeat: int) -> tuple[float, float]:
+    """Best wall and thread-CPU seconds per call over ``repeat`` runs of ``calls`` calls."""
+    fn()
+    wall = cpu = np.inf
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        for _ in range(calls):
+            fn()
+        wall = min(wall, (time.perf_counter() - t0) / calls)
+        cpu = min(cpu, (time.thread_time() - c0) / calls)
+    return wall, cpu
+
+
+def compile_times() -> None:
+    """First-call times of a one-lane and a wide batch in fresh processes (empty cache)."""
+    code = (
+        "import time, numpy as np, sys; sys.path.insert(0, {path!r}); "
+        "import bench_kernel as bk; sim = bk.make_sim({batch}); t = time.perf_counter(); "
+        "sim.advance(50, accel=np.zeros({batch})); print(time.perf_counter() - t)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for batch in (1, 64):
+            for what in ("compile", "cache load"):
+                src = code.format(path=os.path.dirname(__file__), batch=batch)
+                out = subprocess.run(
+                    [sys.executable, "-c", src], env=env, capture_output=True, text=True
+                )
+                print(f"batch {batch:3d} first call ({what}): {float(out.stdout):6.2f} s")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--batch", type=int, nargs="+", default=[1, 64])
+    p.add_argument("--steps", type=int, default=50)
+    p.add_argument("--calls", type=int, default=20)
+    p.add_argument("--repeat", type=int, default=7)
+    p.add_argument("--modes", type=int, default=None, help="bridge modes (default: auto)")
+    p.add_argument("--compile", action="store_true", help="time compilation instead")
+    args = p.parse_args(argv)
+    print(f"load average: {os.getloadavg()}, {os.cpu_count()} CPUs, {kernels.THREADS} threads")
+    if args.compile:
+        compile_times()
+        return 0
+    head = "  batch   1 thread: wall  (cpu)   threads: wall   advance: wall   [ns/crossing-step]"
+    print(head)
+    for B in args.batch:
+        sim = make_sim(B, modes=args.modes)
+        call = kernel_call(sim, args.steps)
+        cs = B * args.steps
+        w1, c1 = best(
+            lambda call=call: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
+        )
+        wt, _ = best(lambda call=call: kernels.newmark_kernel(*call), args.calls, args.repeat)
+        acc = np.zeros(B)
+        sim = make_sim(B, modes=args.modes)
+        wa, _ = best(
+            lambda sim=sim, acc=acc: sim.advance(args.steps, accel=acc), args.calls, args.repeat
+        )
+        print(
+            f"{B:7d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wt / cs * 1e9:14.0f} "
+            f"{wa / cs * 1e9:15.0f}"
+        )
+    print(f"load average: {os.getloadavg()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
