@@ -17,6 +17,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from typing import Any
 
+import numpy as np
+
 __all__ = [
     "ROAD_CLASSES",
     "AxleConfig",
@@ -40,6 +42,45 @@ ROAD_CLASSES: dict[str, float] = {letter: 16e-6 * 4**i for i, letter in enumerat
 
 class ConfigError(ValueError):
     """Invalid configuration: the message names the field, the value and what is allowed."""
+
+
+#: Accepted range ``(low, high, unit)`` of each physical input (SI, both ends included). Wide
+#: enough for any real bridge or vehicle and for laboratory models; narrow enough that no
+#: matrix can overflow or lose all precision (docs/robustness.md).
+RANGES: dict[str, tuple[float, float, str]] = {
+    "length": (1e-3, 5e3, "m"),  # spans, segments, link slab
+    "element_length": (1e-3, 5e3, "m"),
+    "youngs_modulus": (1e5, 1e13, "Pa"),
+    "density": (1.0, 1e5, "kg/m^3"),
+    "area": (1e-8, 1e3, "m^2"),
+    "second_moment": (1e-16, 1e4, "m^4"),
+    "height": (1e-3, 100.0, "m"),
+    "vertical_stiffness": (1.0, 1e16, "N/m"),  # or inf: a rigid pin
+    "rotational_stiffness": (0.0, 1e16, "N m/rad"),  # or inf: a clamp
+    "mass_coeff": (0.0, 1e4, "1/s"),
+    "stiffness_coeff": (0.0, 10.0, "s"),
+    "body_mass": (1e-3, 1e7, "kg"),
+    "axle_mass": (0.0, 1e7, "kg"),
+    "spring_stiffness": (1.0, 1e12, "N/m"),  # suspension, tyre
+    "spring_damping": (0.0, 1e9, "N s/m"),
+    "axle_spacing": (1e-3, 100.0, "m"),
+    "cg_height": (0.0, 20.0, "m"),
+    "engine_amplitude": (0.0, 1e8, "N"),
+    "engine_frequency": (0.0, 1e4, "Hz"),
+    "gd": (0.0, 1.0, "m^3"),
+    "band": (1e-4, 20.0, "cycle/m"),  # x 2 pi in rad/m for the paper-angular convention
+    "patch_length": (0.0, 10.0, "m"),
+    "dt": (1e-7, 1.0, "s"),
+    "approach_length": (0.0, 1e4, "m"),
+    "tail_time": (0.0, 1e4, "s"),
+}
+
+#: Largest FE mesh (elements): the dense eigen-analysis takes 10-30 s at this size.
+MAX_ELEMENTS = 1000
+#: Most axles of a vehicle.
+MAX_AXLES = 100
+#: Most retained modes (the FE model has 2 x (elements + 1) DOFs at most).
+MAX_MODES = 2 * (MAX_ELEMENTS + 1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -66,17 +107,32 @@ def check_keys(data: Mapping[str, Any], allowed: Iterable[str], path: str) -> No
             )
 
 
+def _same_choice(value: Any, choice: Any) -> bool:
+    """``value == choice`` without surprises: no bool for a number, no array truth values."""
+    if isinstance(value, bool | np.bool_) != isinstance(choice, bool):
+        return False
+    if isinstance(value, str) != isinstance(choice, str):
+        return False
+    if not isinstance(value, str | int | float | np.generic) or isinstance(value, complex):
+        return value is choice
+    try:
+        return bool(value == choice)
+    except (TypeError, ValueError):  # pragma: no cover
+        return False
+
+
 def check_choice(path: str, value: Any, choices: Sequence[Any]) -> Any:
-    """Value must be one of ``choices``."""
-    if value not in choices:
-        near = (
-            difflib.get_close_matches(str(value), [str(c) for c in choices], n=1, cutoff=0.5)
-            if isinstance(value, str)
-            else []
-        )
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
-        fail(path, value, f"must be one of {', '.join(repr(c) for c in choices)}{hint}")
-    return value
+    """Value must be one of ``choices``; returns the matching choice itself."""
+    for choice in choices:
+        if _same_choice(value, choice):
+            return choice
+    near = (
+        difflib.get_close_matches(str(value), [str(c) for c in choices], n=1, cutoff=0.5)
+        if isinstance(value, str)
+        else []
+    )
+    hint = f" (did you mean {near[0]!r}?)" if near else ""
+    fail(path, value, f"must be one of {', '.join(repr(c) for c in choices)}{hint}")
 
 
 def check_real(
@@ -92,21 +148,14 @@ def check_real(
 ) -> float:
     """A real number in a range; booleans and non-finite values are rejected."""
     unit_txt = f" ({unit})" if unit else ""
-    if isinstance(value, bool) or not isinstance(value, int | float) or isinstance(value, complex):
-        try:
-            import numpy as np
-
-            if (
-                isinstance(value, np.generic)
-                and np.isrealobj(value)
-                and not isinstance(value, np.bool_)
-            ):
-                value = float(value)
-            else:
-                raise TypeError
-        except TypeError:
-            fail(path, value, f"must be a real number{unit_txt}")
-    value = float(value)
+    numpy_real = isinstance(value, np.integer | np.floating)
+    python_real = isinstance(value, int | float) and not isinstance(value, bool | complex)
+    if not (numpy_real or python_real):
+        fail(path, value, f"must be a real number{unit_txt}")
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range
+        fail(path, value, f"must be a finite real number{unit_txt}")
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
         fail(path, value, f"must be a finite real number{unit_txt}")
     rng = []
@@ -121,6 +170,23 @@ def check_real(
     return value
 
 
+def check_quantity(path: str, value: Any, name: str, *, allow_inf: bool = False) -> float:
+    """A real number within ``RANGES[name]`` (``inf`` too when ``allow_inf``)."""
+    low, high, unit = RANGES[name]
+    value = check_real(path, value, low=low, allow_inf=allow_inf, unit=unit)
+    if math.isinf(value):
+        return value
+    if value > high:
+        fail(
+            path,
+            value,
+            f"must be >= {low:g} and <= {high:g}"
+            + (" (or inf)" if allow_inf else "")
+            + f" ({unit})",
+        )
+    return value
+
+
 def check_positive(path: str, value: Any, unit: str = "", allow_inf: bool = False) -> float:
     return check_real(path, value, low=0.0, low_open=True, unit=unit, allow_inf=allow_inf)
 
@@ -132,14 +198,9 @@ def check_nonnegative(path: str, value: Any, unit: str = "", allow_inf: bool = F
 def check_int(path: str, value: Any, *, low: int | None = None, high: int | None = None) -> int:
     if isinstance(value, bool):
         fail(path, value, "must be an integer")
-    try:
-        import numpy as np
-
-        if isinstance(value, np.integer):
-            value = int(value)
-    except ImportError:  # pragma: no cover
-        pass
-    if isinstance(value, float) and value.is_integer():
+    if isinstance(value, np.integer):
+        value = int(value)
+    if isinstance(value, float | np.floating) and float(value).is_integer():
         value = int(value)
     if not isinstance(value, int):
         fail(path, value, "must be an integer")
@@ -151,9 +212,17 @@ def check_int(path: str, value: Any, *, low: int | None = None, high: int | None
 
 
 def check_sequence(path: str, value: Any, *, min_len: int = 0) -> list[Any]:
-    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Iterable):
+    """A list (any finite iterable but a string, bytes, mapping, set or 0-d array)."""
+    if (
+        isinstance(value, str | bytes | Mapping | set | frozenset)
+        or not isinstance(value, Iterable)
+        or (isinstance(value, np.ndarray) and value.ndim == 0)
+    ):
         fail(path, value, "must be a list")
-    items = list(value)
+    try:
+        items = list(value)
+    except TypeError:  # pragma: no cover
+        fail(path, value, "must be a list")
     if len(items) < min_len:
         fail(path, value, f"must be a list with at least {min_len} item(s)")
     return items
@@ -161,12 +230,24 @@ def check_sequence(path: str, value: Any, *, min_len: int = 0) -> list[Any]:
 
 def _per_item(path: str, value: Any, n: int, check, **kw) -> tuple[float, ...]:
     """A scalar broadcast to ``n`` items, or a list of exactly ``n`` items."""
-    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Iterable):
         return tuple(check(path, value, **kw) for _ in range(n))
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return tuple(check(path, value[()], **kw) for _ in range(n))
     items = list(value)
     if len(items) != n:
         fail(path, value, f"must be a number or a list of {n} numbers (one per span)")
     return tuple(check(f"{path}[{i}]", v, **kw) for i, v in enumerate(items))
+
+
+def _or0(value: Any) -> Any:
+    """``None`` (not given) reads as 0."""
+    return 0.0 if value is None else value
+
+
+def _as_tuple(value: Any) -> tuple | None:
+    """A list/tuple as a tuple (anything else: None), for comparisons without array surprises."""
+    return tuple(value) if isinstance(value, list | tuple) else None
 
 
 def config_to_dict(obj: Any) -> Any:
@@ -189,6 +270,33 @@ def _known_keys(cls) -> list[str]:
 # --------------------------------------------------------------------------------------------
 # bridge
 # --------------------------------------------------------------------------------------------
+
+
+def _given(value: Any) -> bool:
+    """A setting is given: not None and not an empty list/tuple (arrays never compared)."""
+    if value is None:
+        return False
+    if isinstance(value, list | tuple):
+        return len(value) > 0
+    return True
+
+
+def _deck_position(path: str, value: Any) -> float:
+    """A position on the deck (m, >= 0); rounding noise below 0 (> -1e-9 m) reads as 0."""
+    x = check_real(path, value, unit="m")
+    return 0.0 if -1e-9 < x < 0.0 else check_nonnegative(path, x, "m")
+
+
+def _check_mesh_size(path: str, element_length: float, lengths: list[float], breaks: int) -> None:
+    """The mesh (about sum(length / element_length) elements) must stay within MAX_ELEMENTS."""
+    n = sum(math.ceil(length / element_length - 1e-9) for length in lengths) + 2 * breaks
+    if n > MAX_ELEMENTS:
+        fail(
+            f"{path}.element_length",
+            element_length,
+            f"gives a mesh of about {n} elements over {sum(lengths):g} m; at most {MAX_ELEMENTS} "
+            "are allowed (the dense eigen-analysis grows as the cube): use longer elements",
+        )
 
 
 @dataclass(frozen=True)
@@ -221,10 +329,14 @@ class DampingConfig:
         if not has_ratio and not has_coeff:
             fail(path, dict(data), "give 'ratio' (with 'modes'), or 'mass_coeff'/'stiffness_coeff'")
         if has_coeff:
-            if "modes" in data:
-                fail(f"{path}.modes", data["modes"], "only used together with 'ratio'")
-            a = check_nonnegative(f"{path}.mass_coeff", data.get("mass_coeff", 0.0), "1/s")
-            b = check_nonnegative(f"{path}.stiffness_coeff", data.get("stiffness_coeff", 0.0), "s")
+            modes = data.get("modes")
+            # the default (1, 2) is what config_to_dict writes back: harmless
+            if modes is not None and _as_tuple(modes) != (1, 2):
+                fail(f"{path}.modes", modes, "only used together with 'ratio'")
+            a = check_quantity(f"{path}.mass_coeff", _or0(data.get("mass_coeff")), "mass_coeff")
+            b = check_quantity(
+                f"{path}.stiffness_coeff", _or0(data.get("stiffness_coeff")), "stiffness_coeff"
+            )
             return cls(ratio=None, modes=(1, 2), mass_coeff=a, stiffness_coeff=b)
         ratio = check_real(f"{path}.ratio", data["ratio"], low=0.0, high=1.0, high_open=True)
         modes = check_sequence(f"{path}.modes", data.get("modes", (1, 2)), min_len=2)
@@ -261,16 +373,18 @@ class LinkSlabConfig:
         check_keys(data, _known_keys(cls), path)
         d = {**asdict(cls()), **dict(data)}
         return cls(
-            length=check_positive(f"{path}.length", d["length"], "m"),
-            area=check_positive(f"{path}.area", d["area"], "m^2"),
-            second_moment=check_positive(f"{path}.second_moment", d["second_moment"], "m^4"),
-            height=check_positive(f"{path}.height", d["height"], "m"),
+            length=check_quantity(f"{path}.length", d["length"], "length"),
+            area=check_quantity(f"{path}.area", d["area"], "area"),
+            second_moment=check_quantity(
+                f"{path}.second_moment", d["second_moment"], "second_moment"
+            ),
+            height=check_quantity(f"{path}.height", d["height"], "height"),
             youngs_modulus=None
             if d["youngs_modulus"] is None
-            else check_positive(f"{path}.youngs_modulus", d["youngs_modulus"], "Pa"),
+            else check_quantity(f"{path}.youngs_modulus", d["youngs_modulus"], "youngs_modulus"),
             density=None
             if d["density"] is None
-            else check_positive(f"{path}.density", d["density"], "kg/m^3"),
+            else check_quantity(f"{path}.density", d["density"], "density"),
             supports=check_choice(f"{path}.supports", d["supports"], ("span-ends", "centre")),
         )
 
@@ -294,11 +408,15 @@ class SegmentConfig:
         if missing:
             fail(path, dict(data), f"missing key(s) {', '.join(missing)}")
         return cls(
-            length=check_positive(f"{path}.length", data["length"], "m"),
-            youngs_modulus=check_positive(f"{path}.youngs_modulus", data["youngs_modulus"], "Pa"),
-            density=check_positive(f"{path}.density", data["density"], "kg/m^3"),
-            area=check_positive(f"{path}.area", data["area"], "m^2"),
-            second_moment=check_positive(f"{path}.second_moment", data["second_moment"], "m^4"),
+            length=check_quantity(f"{path}.length", data["length"], "length"),
+            youngs_modulus=check_quantity(
+                f"{path}.youngs_modulus", data["youngs_modulus"], "youngs_modulus"
+            ),
+            density=check_quantity(f"{path}.density", data["density"], "density"),
+            area=check_quantity(f"{path}.area", data["area"], "area"),
+            second_moment=check_quantity(
+                f"{path}.second_moment", data["second_moment"], "second_moment"
+            ),
         )
 
 
@@ -319,22 +437,22 @@ class SupportConfig:
         if isinstance(data, cls):
             return data
         if isinstance(data, int | float) and not isinstance(data, bool):
-            return cls(x=check_nonnegative(path, data, "m"))
+            return cls(x=_deck_position(path, data))
         check_keys(data, _known_keys(cls), path)
         if "x" not in data:
             fail(path, dict(data), "missing key 'x' (support position, m)")
         return cls(
-            x=check_nonnegative(f"{path}.x", data["x"], "m"),
-            vertical_stiffness=check_positive(
+            x=_deck_position(f"{path}.x", data["x"]),
+            vertical_stiffness=check_quantity(
                 f"{path}.vertical_stiffness",
                 data.get("vertical_stiffness", math.inf),
-                "N/m",
+                "vertical_stiffness",
                 allow_inf=True,
             ),
-            rotational_stiffness=check_nonnegative(
+            rotational_stiffness=check_quantity(
                 f"{path}.rotational_stiffness",
                 data.get("rotational_stiffness", 0.0),
-                "N m/rad",
+                "rotational_stiffness",
                 allow_inf=True,
             ),
         )
@@ -396,21 +514,21 @@ class BridgeConfig:
         if "preset" in data:
             base = presets.bridge_preset(data["preset"], f"{path}.preset")
             data = {**base, **{k: v for k, v in data.items() if k != "preset"}}
-        general = bool(data.get("segments"))
+        general = _given(data.get("segments"))
         element_length = check_positive(
             f"{path}.element_length", data.get("element_length", 0.5), "m"
         )
         damping = DampingConfig.coerce(data.get("damping", {"ratio": 0.027}), f"{path}.damping")
-        kv = check_positive(
+        kv = check_quantity(
             f"{path}.support_vertical_stiffness",
             data.get("support_vertical_stiffness", math.inf),
-            "N/m",
+            "vertical_stiffness",
             allow_inf=True,
         )
-        kr = check_nonnegative(
+        kr = check_quantity(
             f"{path}.support_rotational_stiffness",
             data.get("support_rotational_stiffness", 0.0),
-            "N m/rad",
+            "rotational_stiffness",
             allow_inf=True,
         )
         name = data.get("name", "custom")
@@ -418,8 +536,19 @@ class BridgeConfig:
             fail(f"{path}.name", name, "must be a string")
         if general:
             for key in ("spans", "link_slab", "youngs_modulus", "density", "area", "second_moment"):
-                if data.get(key) not in (None, (), []):
+                if _given(data.get(key)):
                     fail(f"{path}.{key}", data[key], "not used with 'segments'; give one or other")
+            for key, default in (
+                ("support_vertical_stiffness", math.inf),
+                ("support_rotational_stiffness", 0.0),
+            ):
+                value = data.get(key, default)
+                if not (isinstance(value, int | float) and value == default):
+                    fail(
+                        f"{path}.{key}",
+                        data[key],
+                        "not used with 'segments': give each support's stiffness in 'supports'",
+                    )
             segs = tuple(
                 SegmentConfig.coerce(s, f"{path}.segments[{i}]")
                 for i, s in enumerate(
@@ -446,6 +575,7 @@ class BridgeConfig:
                     element_length,
                     f"must not be longer than the shortest span between supports ({min(bays):g} m)",
                 )
+            _check_mesh_size(path, element_length, [s.length for s in segs], len(sups))
             cfg = cls(
                 name=name,
                 element_length=element_length,
@@ -460,20 +590,15 @@ class BridgeConfig:
         if "spans" not in data:
             fail(path, dict(data), "give 'spans' (list of span lengths, m) or 'segments'")
         spans = tuple(
-            check_positive(f"{path}.spans[{i}]", v, "m")
+            check_quantity(f"{path}.spans[{i}]", v, "length")
             for i, v in enumerate(check_sequence(f"{path}.spans", data["spans"], min_len=1))
         )
         n = len(spans)
         props = {}
-        for key, unit in (
-            ("youngs_modulus", "Pa"),
-            ("density", "kg/m^3"),
-            ("area", "m^2"),
-            ("second_moment", "m^4"),
-        ):
+        for key in ("youngs_modulus", "density", "area", "second_moment"):
             if key not in data:
-                fail(path, "(missing)", f"key {key!r} ({unit}) is required with 'spans'")
-            props[key] = _per_item(f"{path}.{key}", data[key], n, check_positive, unit=unit)
+                fail(path, "(missing)", f"key {key!r} ({RANGES[key][2]}) is required with 'spans'")
+            props[key] = _per_item(f"{path}.{key}", data[key], n, check_quantity, name=key)
         for i, span in enumerate(spans):
             if element_length > span:
                 fail(
@@ -484,6 +609,8 @@ class BridgeConfig:
         link = LinkSlabConfig.coerce(data.get("link_slab"), f"{path}.link_slab")
         if link is not None and n < 2:
             fail(f"{path}.link_slab", data.get("link_slab"), "needs at least two spans (or None)")
+        lengths = [*spans, *([link.length] * (n - 1) if link is not None else [])]
+        _check_mesh_size(path, element_length, lengths, 2 * n)
         return cls(
             name=name,
             spans=spans,
@@ -496,8 +623,17 @@ class BridgeConfig:
         )
 
     def _check_support_count(self, path: str) -> None:
+        """A general-form bridge must be restrained: two support lines, or one that also
+        restrains rotation (a clamp or rotational spring), else the deck is a mechanism."""
         if not self.supports:
             fail(f"{path}.supports", [], "a bridge needs supports (at least two pins)")
+        if len(self.supports) == 1 and self.supports[0].rotational_stiffness == 0.0:
+            fail(
+                f"{path}.supports",
+                [config_to_dict(s) for s in self.supports],
+                "one support line that is free to rotate leaves the deck a mechanism: add a "
+                "second support or a rotational_stiffness (inf for a clamp)",
+            )
 
 
 # --------------------------------------------------------------------------------------------
@@ -533,11 +669,13 @@ class AxleConfig:
         for key in ("body_mass", "suspension_stiffness"):
             if key not in data:
                 fail(path, dict(data), f"missing key {key!r}")
-        body = check_positive(f"{path}.body_mass", data["body_mass"], "kg")
-        axle = check_nonnegative(f"{path}.axle_mass", data.get("axle_mass", 0.0), "kg")
-        ks = check_positive(f"{path}.suspension_stiffness", data["suspension_stiffness"], "N/m")
-        cs = check_nonnegative(
-            f"{path}.suspension_damping", data.get("suspension_damping", 0.0), "N s/m"
+        body = check_quantity(f"{path}.body_mass", data["body_mass"], "body_mass")
+        axle = check_quantity(f"{path}.axle_mass", data.get("axle_mass", 0.0), "axle_mass")
+        ks = check_quantity(
+            f"{path}.suspension_stiffness", data["suspension_stiffness"], "spring_stiffness"
+        )
+        cs = check_quantity(
+            f"{path}.suspension_damping", data.get("suspension_damping", 0.0), "spring_damping"
         )
         kt = data.get("tyre_stiffness")
         ct = data.get("tyre_damping")
@@ -552,14 +690,14 @@ class AxleConfig:
             if ct not in (None, 0, 0.0):
                 fail(f"{path}.tyre_damping", ct, "must be null when tyre_stiffness is null")
             return cls(body, 0.0, ks, cs, None, None)
-        kt = check_positive(f"{path}.tyre_stiffness", kt, "N/m")
+        kt = check_quantity(f"{path}.tyre_stiffness", kt, "spring_stiffness")
         if axle == 0.0:
             fail(
                 f"{path}.axle_mass",
                 axle,
                 "must be > 0 when a tyre is given (or set tyre_stiffness null for a sprung mass)",
             )
-        ct = check_nonnegative(f"{path}.tyre_damping", 0.0 if ct is None else ct, "N s/m")
+        ct = check_quantity(f"{path}.tyre_damping", 0.0 if ct is None else ct, "spring_damping")
         return cls(body, axle, ks, cs, kt, ct)
 
 
@@ -578,8 +716,14 @@ class EngineConfig:
         if data is None:
             return cls(amplitude=(0.0,) * n_axles, frequency=0.0, phase=(0.0,) * n_axles)
         check_keys(data, ["amplitude", "frequency", "phase"], path)
-        amp = _per_item(f"{path}.amplitude", data.get("amplitude", 0.0), n_axles, check_nonnegative)
-        freq = check_nonnegative(f"{path}.frequency", data.get("frequency", 0.0), "Hz")
+        amp = _per_item(
+            f"{path}.amplitude",
+            data.get("amplitude", 0.0),
+            n_axles,
+            check_quantity,
+            name="engine_amplitude",
+        )
+        freq = check_quantity(f"{path}.frequency", data.get("frequency", 0.0), "engine_frequency")
         phase = _per_item(f"{path}.phase", data.get("phase", 0.0), n_axles, check_real)
         if any(a > 0 for a in amp) and freq == 0.0:
             fail(f"{path}.frequency", freq, "must be > 0 Hz when an amplitude is non-zero")
@@ -620,10 +764,10 @@ class VehicleConfig:
             data = {**base, **{k: v for k, v in data.items() if k != "preset"}}
         if "axles" not in data:
             fail(path, dict(data), "missing key 'axles' (list of axle dicts)")
-        axles = tuple(
-            AxleConfig.coerce(a, f"{path}.axles[{i}]")
-            for i, a in enumerate(check_sequence(f"{path}.axles", data["axles"], min_len=1))
-        )
+        axle_list = check_sequence(f"{path}.axles", data["axles"], min_len=1)
+        if len(axle_list) > MAX_AXLES:
+            fail(f"{path}.axles", f"[{len(axle_list)} axles]", f"at most {MAX_AXLES} axles")
+        axles = tuple(AxleConfig.coerce(a, f"{path}.axles[{i}]") for i, a in enumerate(axle_list))
         n = len(axles)
         spacing_raw = data.get("axle_spacing", ())
         spacing_list = check_sequence(f"{path}.axle_spacing", spacing_raw)
@@ -634,7 +778,8 @@ class VehicleConfig:
                 f"must be a list of {n - 1} distance(s) (m) for {n} axle(s)",
             )
         spacing = tuple(
-            check_positive(f"{path}.axle_spacing[{i}]", v, "m") for i, v in enumerate(spacing_list)
+            check_quantity(f"{path}.axle_spacing[{i}]", v, "axle_spacing")
+            for i, v in enumerate(spacing_list)
         )
         name = data.get("name", "custom")
         if not isinstance(name, str):
@@ -644,7 +789,7 @@ class VehicleConfig:
             axles=axles,
             axle_spacing=spacing,
             engine=EngineConfig.coerce(data.get("engine"), n, f"{path}.engine"),
-            cg_height=check_nonnegative(f"{path}.cg_height", data.get("cg_height", 1.5), "m"),
+            cg_height=check_quantity(f"{path}.cg_height", data.get("cg_height", 1.5), "cg_height"),
         )
 
 
@@ -688,8 +833,6 @@ class RoadConfig:
             data = {"class": data}
         keys = [*_known_keys(cls)]
         check_keys(data, keys, path)
-        if "gd" in data and data.get("class") is not None:
-            fail(path, dict(data), "give either 'class' or 'gd', not both")
         letter = data.get("class")
         class_value = check_choice(
             f"{path}.class_value", data.get("class_value", "mean"), ("mean", "lower", "upper")
@@ -699,13 +842,31 @@ class RoadConfig:
                 fail(f"{path}.class", letter, f"must be one of {', '.join(ROAD_CLASSES)}")
             letter = letter.upper()
             gd = ROAD_CLASSES[letter] * {"mean": 1.0, "lower": 0.5, "upper": 2.0}[class_value]
+            # a gd that is the class's own value is the same setting (config_to_dict writes both)
+            if "gd" in data and not (
+                isinstance(data["gd"], int | float) and math.isclose(data["gd"], gd, rel_tol=1e-12)
+            ):
+                fail(
+                    path,
+                    dict(data),
+                    f"give either 'class' or 'gd', not both (class {letter} {class_value} "
+                    f"has gd = {gd:g} m^3)",
+                )
         else:
-            gd = check_nonnegative(f"{path}.gd", data.get("gd", 0.0), "m^3")
+            gd = check_quantity(f"{path}.gd", data.get("gd", 0.0), "gd")
         band = check_sequence(f"{path}.band", data.get("band", (0.011, 2.83)), min_len=2)
         if len(band) != 2:
             fail(f"{path}.band", data.get("band"), "must be [low, high]")
-        lo = check_positive(f"{path}.band[0]", band[0])
-        hi = check_positive(f"{path}.band[1]", band[1])
+        convention = check_choice(
+            f"{path}.convention", data.get("convention", "iso"), ROAD_CONVENTIONS
+        )
+        b_lo, b_hi, unit = RANGES["band"]
+        if convention == "paper-angular":
+            b_lo, b_hi, unit = 2 * math.pi * b_lo, 2 * math.pi * b_hi, "rad/m"
+        lo, hi = (
+            check_real(f"{path}.band[{i}]", v, low=b_lo, high=b_hi, unit=unit)
+            for i, v in enumerate(band)
+        )
         if hi <= lo:
             fail(f"{path}.band", [lo, hi], "must be increasing: [low, high] with low < high")
         return cls(
@@ -717,11 +878,9 @@ class RoadConfig:
             harmonics=check_int(
                 f"{path}.harmonics", data.get("harmonics", 1000), low=1, high=200_000
             ),
-            convention=check_choice(
-                f"{path}.convention", data.get("convention", "iso"), ROAD_CONVENTIONS
-            ),
-            patch_length=check_nonnegative(
-                f"{path}.patch_length", data.get("patch_length", 0.0), "m"
+            convention=convention,
+            patch_length=check_quantity(
+                f"{path}.patch_length", data.get("patch_length", 0.0), "patch_length"
             ),
         )
 
@@ -744,7 +903,8 @@ class SolverConfig:
     ``modes``: ``"auto"`` (modes up to ``modal_cutoff`` Hz), an int K, or ``None`` (full FE).
     ``interaction``: False replaces the vehicle by moving constant axle forces.
     ``initial_state``: ``"equilibrium"`` or the paper's ``"logic-control"`` (Eqs. 3-5).
-    ``contact``: ``"linear"`` (lift-off detected) or ``"unilateral"`` (wheels may leave the road).
+    ``contact``: ``"linear"`` (lift-off detected) or ``"unilateral"`` (wheels may leave the road;
+    Newmark only).
     ``static_correction``: with modal reduction, add the quasi-static response of the dropped
     modes to the monitored deflections and moments (mode-acceleration method).
     ``rk_rtol``/``rk_atol``: RK-Merson error tolerances.
@@ -773,22 +933,34 @@ class SolverConfig:
         check_keys(data, _known_keys(cls), path)
         d = {**asdict(cls()), **dict(data)}
         modes = d["modes"]
-        if modes is not None and modes != "auto":
-            if isinstance(modes, str):
+        if isinstance(modes, str):
+            if modes != "auto":
                 fail(f"{path}.modes", modes, "must be 'auto', a positive integer or None (full FE)")
-            modes = check_int(f"{path}.modes", modes, low=1)
+            modes = "auto"
+        elif modes is not None:
+            modes = check_int(f"{path}.modes", modes, low=1, high=MAX_MODES)
         for flag in ("interaction", "static_correction"):
-            if not isinstance(d[flag], bool):
+            if not isinstance(d[flag], bool | np.bool_):
                 fail(f"{path}.{flag}", d[flag], "must be true or false")
+            d[flag] = bool(d[flag])
+        integrator = check_choice(f"{path}.integrator", d["integrator"], INTEGRATORS)
+        contact = check_choice(f"{path}.contact", d["contact"], CONTACTS)
+        if contact == "unilateral" and integrator != "newmark":
+            fail(
+                f"{path}.contact",
+                contact,
+                f"'unilateral' contact needs integrator 'newmark' (got {integrator!r}): the "
+                "RK-Merson integrator has linear contact only",
+            )
         return cls(
-            dt=check_positive(f"{path}.dt", d["dt"], "s"),
-            integrator=check_choice(f"{path}.integrator", d["integrator"], INTEGRATORS),
+            dt=check_quantity(f"{path}.dt", d["dt"], "dt"),
+            integrator=integrator,
             modes=modes,
             modal_cutoff=check_positive(f"{path}.modal_cutoff", d["modal_cutoff"], "Hz"),
             static_correction=d["static_correction"],
             interaction=d["interaction"],
             initial_state=check_choice(f"{path}.initial_state", d["initial_state"], INITIAL_STATES),
-            contact=check_choice(f"{path}.contact", d["contact"], CONTACTS),
+            contact=contact,
             rk_rtol=check_real(f"{path}.rk_rtol", d["rk_rtol"], low=1e-14, high=1e-2),
             rk_atol=check_real(f"{path}.rk_atol", d["rk_atol"], low=1e-16, high=1.0),
             backend=_check_backend(f"{path}.backend", d["backend"]),
@@ -836,8 +1008,10 @@ class ScenarioConfig:
             )
         return cls(
             speed=check_positive(f"{path}.speed", d["speed"], "m/s"),
-            approach_length=check_nonnegative(f"{path}.approach_length", d["approach_length"], "m"),
-            tail_time=check_nonnegative(f"{path}.tail_time", d["tail_time"], "s"),
+            approach_length=check_quantity(
+                f"{path}.approach_length", d["approach_length"], "approach_length"
+            ),
+            tail_time=check_quantity(f"{path}.tail_time", d["tail_time"], "tail_time"),
             direction=check_choice(f"{path}.direction", d["direction"], (1, -1)),
             monitor=mon,
         )

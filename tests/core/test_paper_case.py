@@ -43,10 +43,14 @@ def test_logic_control_initial_state_inflates_daf():
 
 def test_unilateral_contact_never_tensile_and_equals_linear_without_lift_off():
     rough = vbi_env.simulate(road="E", seeds=[0], record=("contact_force",))
-    assert rough.lift_off[0]
+    assert rough.lift_off[0] and rough.contact_force.min() < 0
     uni = vbi_env.simulate(road="E", seeds=[0], contact="unilateral", record=("contact_force",))
-    assert uni.contact_force.min() > -1e-6
-    assert not uni.lift_off[0]
+    assert uni.contact_force.min() == 0.0  # the wheel leaves the road: zero compression
+    assert uni.lift_off[0] and uni.min_contact_force.min() == 0.0
+    # the wheel is airborne at least where the linear model pulls on the road
+    assert np.sum(uni.contact_force == 0.0) >= 1
+    with pytest.raises(ConfigError, match="unilateral.*newmark"):
+        vbi_env.simulate(contact="unilateral", integrator="rk-merson")
     mild = vbi_env.simulate(road="A", seeds=[0], record=())
     mild_u = vbi_env.simulate(road="A", seeds=[0], contact="unilateral", record=())
     assert not mild.lift_off[0]

@@ -21,6 +21,10 @@ from vbi_env.config import BridgeConfig, ConfigError, SegmentConfig, SupportConf
 __all__ = ["Bridge", "build_bridge", "hermite_shape"]
 
 _NODE_TOL = 1e-9
+#: Shortest distance between segment ends/supports, as a fraction of ``element_length``.
+MIN_ELEMENT_FRACTION = 0.01
+#: Largest eps x (highest / lowest eigenvalue) of a mesh: beyond it the first mode is noise.
+MAX_EIGEN_SPREAD = 0.05 / np.finfo(float).eps
 
 
 def hermite_shape(xi: np.ndarray, length: np.ndarray, derivative: int = 0) -> np.ndarray:
@@ -98,7 +102,8 @@ def _layout(cfg: BridgeConfig) -> _Layout:
     """Segments, supports and main-span ranges from the shorthand or the general form."""
     if cfg.segments:
         xs = sorted(s.x for s in cfg.supports)
-        spans = tuple(itertools.pairwise(xs))
+        # a deck on one support line (a cantilever) is one span: the whole deck
+        spans = tuple(itertools.pairwise(xs)) or ((0.0, sum(s.length for s in cfg.segments)),)
         return _Layout(cfg.segments, tuple(sorted(cfg.supports, key=lambda s: s.x)), spans)
     kv, kr = cfg.support_vertical_stiffness, cfg.support_rotational_stiffness
     segs: list[SegmentConfig] = []
@@ -152,10 +157,28 @@ class Bridge:
     def _mesh(self) -> None:
         h = self.config.element_length
         bounds = np.concatenate([[0.0], np.cumsum([s.length for s in self.segments])])
-        breaks = set(np.round(bounds, 12))
-        breaks.update(round(s.x, 12) for s in self.supports)
-        for a, b in self.span_ranges:
-            breaks.update(round(a + f * (b - a), 12) for f in (0.25, 0.5, 0.75))
+        # structural breaks (segment ends, supports) must be nodes; an element much shorter than
+        # the others would make the eigen-analysis lose all precision
+        # (a support within rounding of a segment end is on it: no sliver element between them)
+        structural = set(np.round(bounds, 12).tolist())
+        for sup in self.supports:
+            if np.min(np.abs(bounds - sup.x)) > _NODE_TOL:
+                structural.add(round(sup.x, 12))
+        structural = sorted(structural)
+        for a, b in itertools.pairwise(structural):
+            if b - a < MIN_ELEMENT_FRACTION * h:
+                raise ConfigError(
+                    f"bridge.element_length = {h!r} is not allowed: segment ends/supports at "
+                    f"{a:g} m and {b:g} m are {b - a:.3g} m apart, less than "
+                    f"{MIN_ELEMENT_FRACTION:g} x element_length (an ill-conditioned mesh); move "
+                    "them together or further apart, or use shorter elements"
+                )
+        breaks = set(structural)
+        for a, b in self.span_ranges:  # nodes at the quarter points, unless a break is close
+            for f in (0.25, 0.5, 0.75):
+                q = round(a + f * (b - a), 12)
+                if all(abs(q - x) >= 0.25 * h for x in structural):
+                    breaks.add(q)
         breaks = np.array(sorted(breaks))
         nodes = [breaks[0]]
         for a, b in itertools.pairwise(breaks):
@@ -226,7 +249,13 @@ class Bridge:
     @cached_property
     def _eig(self) -> tuple[np.ndarray, np.ndarray]:
         w2, vec = scipy.linalg.eigh(self.stiffness_matrix, self.mass_matrix)
-        w2 = np.clip(w2, 0.0, None)
+        if not (np.all(np.isfinite(w2)) and w2[0] > 0.0 and w2[-1] < MAX_EIGEN_SPREAD * w2[0]):
+            raise ConfigError(
+                f"bridge = {self.config.name!r} is not allowed: its eigenvalues omega^2 span "
+                f"[{w2[0]:.3g}, {w2[-1]:.3g}] 1/s^2, a mechanism or a mesh too ill-conditioned "
+                "for double precision (an element much shorter than the others, or extreme "
+                "section contrasts); check the supports, segment ends and element_length"
+            )
         # fix the sign of each mode so that its largest nodal displacement is positive
         full = np.zeros((self.n_dofs, vec.shape[1]))
         full[self.free_dofs] = vec

@@ -69,7 +69,9 @@ def _unilateral_fix(
         if not new.any():
             break
         airborne |= new
-    return T
+    # a wheel in the air carries exactly zero compression (W - T = 0), which the running
+    # minimum of the tyre compression reports as a separation (``lift_off``)
+    return np.where(airborne, W, T)
 
 
 @dataclass
@@ -296,12 +298,13 @@ def _newmark_general(
         if j in ev_steps:
             hit = events(j, s, T)
             if hit is not None and len(hit):
+                # (n, S) shared or (h, n, S) per crossing, against (h, S): a batched matmul
                 Ej = coef.E[0, j] if shared else coef.E[hit, j]
-                T[hit] = np.einsum("...ns,bs->bn", Ej, s[hit]) + e[hit, j]
+                T[hit] = (Ej @ s[hit][..., None])[..., 0] + e[hit, j]
                 force_terms(T, j)
                 if j == m:
                     Gj = coef.G[0, j] if shared else coef.G[hit, j]
-                    w_last[hit] = s[hit] - np.einsum("...sn,bn->bs", Gj, T[hit])
+                    w_last[hit] = s[hit] - (Gj @ T[hit][..., None])[..., 0]
         w, Y = propagate(s, j)
         if keep_outputs:
             Y_hist[j - 1] = Y

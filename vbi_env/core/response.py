@@ -74,8 +74,10 @@ class RunningMaxima:
 
     @property
     def lift_off(self) -> np.ndarray:
-        """(B,) True where a tyre compression went negative."""
-        return np.any(self.min_contact_force < 0.0, axis=1)
+        """(B,) True where a wheel lost contact with the road: its tyre compression went
+        tensile (linear contact: the force a real wheel cannot carry) or reached zero (unilateral
+        contact: the wheel left the road)."""
+        return np.any(self.min_contact_force <= 0.0, axis=1)
 
     def daf(self, quantity: str = "deflection") -> np.ndarray:
         """(B, n_mon) running R_D / R_S (nan where the static response is still zero)."""

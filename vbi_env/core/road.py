@@ -102,9 +102,35 @@ class RoadProfile:
     """One road profile: r(x) = sum_k A_k cos(omega_k x + phi_k) (m), x in m."""
 
     def __init__(self, wavenumbers: np.ndarray, amplitudes: np.ndarray, phases: np.ndarray):
-        self.wavenumbers = np.asarray(wavenumbers, dtype=float)
-        self.amplitudes = np.asarray(amplitudes, dtype=float)
-        self.phases = np.asarray(phases, dtype=float)
+        arrays = {}
+        for name, value in (
+            ("wavenumbers", wavenumbers),
+            ("amplitudes", amplitudes),
+            ("phases", phases),
+        ):
+            try:
+                arr = np.array(value, dtype=float, ndmin=1)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"{name} = {value!r} is not allowed: must be a 1-D array of real numbers"
+                ) from None
+            if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+                raise ValueError(
+                    f"{name} = {value!r} is not allowed: must be a non-empty 1-D array of "
+                    "finite real numbers"
+                )
+            arrays[name] = arr
+        if not arrays["wavenumbers"].shape == arrays["amplitudes"].shape == arrays["phases"].shape:
+            raise ValueError(
+                f"amplitudes/phases of shapes {arrays['amplitudes'].shape}/"
+                f"{arrays['phases'].shape} are not allowed: need one per wavenumber "
+                f"({arrays['wavenumbers'].size})"
+            )
+        if np.any(arrays["wavenumbers"] < 0):
+            raise ValueError(f"wavenumbers = {wavenumbers!r} is not allowed: must be >= 0 (rad/m)")
+        self.wavenumbers = arrays["wavenumbers"]
+        self.amplitudes = arrays["amplitudes"]
+        self.phases = arrays["phases"]
 
     @property
     def smooth(self) -> bool:
@@ -118,9 +144,10 @@ class RoadProfile:
         flat = x.reshape(-1)
         res = out.reshape(-1)
         w, a, p = self.wavenumbers, self.amplitudes * self.wavenumbers**order, self.phases
-        for start in range(0, flat.size, 2048):  # bounded memory
-            arg = np.multiply.outer(flat[start : start + 2048], w) + p + order * (np.pi / 2)
-            res[start : start + 2048] = np.cos(arg) @ a
+        block = max(1, 2**21 // len(w))  # bounded memory (16 MiB work arrays)
+        for start in range(0, flat.size, block):
+            arg = np.multiply.outer(flat[start : start + block], w) + p + order * (np.pi / 2)
+            res[start : start + block] = np.cos(arg) @ a
         return out
 
     def elevation(self, x) -> np.ndarray:
@@ -152,13 +179,16 @@ def _grid_values(profiles: list[RoadProfile], x0: float, spacing: float, n: int)
         return out
     w = profiles[rough[0]].wavenumbers
     M = len(w)
-    if M == 1:
+    dw = (w[-1] - w[0]) / (M - 1) if M > 1 else 0.0
+    uniform = M > 1 and np.allclose(np.diff(w), dw, rtol=1e-9, atol=0.0)
+    shared = all(np.array_equal(profiles[i].wavenumbers, w) for i in rough)
+    if not (uniform and shared):
+        # one harmonic, or wavenumbers the chirp transform cannot take: exact sums
         x = x0 + spacing * np.arange(n)
         for i in rough:
             p = profiles[i]
             out[i] = [p.elevation(x), p.slope(x), p.curvature(x)]
         return out
-    dw = (w[-1] - w[0]) / (M - 1)
     amp = np.stack([profiles[i].amplitudes for i in rough])
     ph = np.stack([profiles[i].phases for i in rough])
     factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import numpy as np
@@ -17,6 +18,7 @@ from vbi_env.config import (
     SolverConfig,
     VehicleConfig,
     check_int,
+    check_keys,
     check_sequence,
 )
 from vbi_env.core.bridge import Bridge
@@ -26,7 +28,28 @@ from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
 from vbi_env.core.vehicle import Vehicle
 
-__all__ = ["CrossingResult", "build_model", "crossing_steps", "road_range", "simulate"]
+__all__ = [
+    "MAX_CHUNK_STEPS",
+    "MAX_ROAD_TABLE_BYTES",
+    "MAX_STEPS",
+    "MIN_DECK_STEPS",
+    "CrossingResult",
+    "build_model",
+    "check_monitors",
+    "check_road_table",
+    "crossing_steps",
+    "road_range",
+    "simulate",
+]
+
+#: Most integrator steps of one ``simulate`` call (a longer run is refused before it starts).
+MAX_STEPS = 10_000_000
+#: Most memory (bytes) of a run's tabulated road profiles (batch x nodes x 3 float64).
+MAX_ROAD_TABLE_BYTES = 4 * 2**30
+#: Most steps per batched call of ``simulate`` (``chunk_steps``; memory grows with it).
+MAX_CHUNK_STEPS = 100_000
+#: Fewest integrator steps while the front axle crosses the deck (R_S is sampled at the steps).
+MIN_DECK_STEPS = 10
 
 
 @lru_cache(maxsize=32)
@@ -65,6 +88,84 @@ def crossing_steps(model: CoupledModel, speed: float, approach_length: float, ta
 def road_range(model: CoupledModel, approach_length: float, travel: float) -> tuple[float, float]:
     """Axle-position range (m) of a run whose front axle starts at -approach and travels."""
     return (-approach_length - model.vehicle.length - 1.0, -approach_length + travel + 1.0)
+
+
+def check_road_table(
+    road_model: RoadModel, x_min: float, x_max: float, batch: int, path: str = "simulate"
+) -> None:
+    """Refuse (ConfigError) a run whose road table (batch x nodes x 3 floats, the spacing the
+    :class:`~vbi_env.core.Simulator` uses) would exceed :data:`MAX_ROAD_TABLE_BYTES`."""
+    if road_model.smooth:
+        return
+    spacing = min(0.05, road_model.shortest_wavelength / 16)
+    nbytes = 24.0 * batch * ((x_max - x_min) / spacing + 8)
+    if nbytes > MAX_ROAD_TABLE_BYTES:
+        raise ConfigError(
+            f"{path}.approach_length/tail_time/speed = a road of {x_max - x_min:.4g} m is not "
+            f"allowed: tabulating {batch} profile(s) every {spacing:.3g} m would take "
+            f"{nbytes / 2**30:.3g} GiB (at most {MAX_ROAD_TABLE_BYTES / 2**30:g}); shorten the "
+            "run (approach_length, tail_time, or the speeds), split the batch, or lower the "
+            "road's band"
+        )
+
+
+def check_monitors(model: CoupledModel, path: str = "simulate") -> None:
+    """Every monitored point must respond statically (R_S > 0) in deflection and moment, else
+    its DAF = R_D / R_S is undefined: refuse points on a rigid support or at a free end."""
+    nm = model.n_monitor
+    # influence-line values at the nodes (unit load at each node): w DOFs 0 and 2 of each element
+    il = np.abs(model.element_values[:, [0, 2], model.n_modes :]).max(axis=(0, 1))
+    # scales: the deck's largest modal flexibility (m/N) and its length (moment per load, m)
+    flex = float(np.max(np.sum((model.shapes[0::2] / model.omega) ** 2, axis=1)))
+    scale = (flex, model.bridge.length)
+    for i, x in enumerate(model.monitor):
+        for col, what, where in (
+            (i, "deflects", "on a rigid support"),
+            (nm + i, "bends", "at a free or pinned end"),
+        ):
+            if not il[col] > 1e-9 * scale[col >= nm]:
+                raise ConfigError(
+                    f"{path}.monitor[{i}] = {float(x)!r} is not allowed: the deck never {what} "
+                    f"there ({where}), so R_S = 0 and the DAF is undefined; monitor a point "
+                    "inside a span"
+                )
+
+
+def _check_steps(n_steps: int, scen: ScenarioConfig, dt: float, path: str) -> None:
+    if n_steps > MAX_STEPS:
+        raise ConfigError(
+            f"{path}.speed = {scen.speed!r} is not allowed: with dt = {dt:g} s, approach_length "
+            f"= {scen.approach_length:g} m and tail_time = {scen.tail_time:g} s the run would "
+            f"take {n_steps:.3g} steps (at most {MAX_STEPS:.3g}); raise the speed or dt, or "
+            "shorten approach_length/tail_time"
+        )
+
+
+def _check_profiles(profiles, road_model: RoadModel) -> list[RoadProfile]:
+    """``profiles``: a non-empty list of RoadProfile sharing one set of harmonics, within the
+    road model's band (which sets the road table's spacing and the dt check)."""
+    items = check_sequence("profiles", profiles, min_len=1)
+    first = None
+    top = float(road_model.wavenumbers.max())
+    for i, p in enumerate(items):
+        if not isinstance(p, RoadProfile):
+            raise ConfigError(f"profiles[{i}] = {p!r} is not allowed: must be a RoadProfile")
+        if p.smooth:
+            continue
+        if first is None:
+            first = p.wavenumbers
+        elif p.wavenumbers.shape != first.shape or not np.array_equal(p.wavenumbers, first):
+            raise ConfigError(
+                f"profiles[{i}].wavenumbers = {p.wavenumbers!r} is not allowed: every rough "
+                "profile of a batch must have the wavenumbers of the first one"
+            )
+        if p.wavenumbers.max() > top * (1 + 1e-9):
+            raise ConfigError(
+                f"profiles[{i}].wavenumbers = up to {p.wavenumbers.max():.4g} rad/m is not "
+                f"allowed: the road model's band ends at {top:.4g} rad/m (it sets the road "
+                "table's spacing); pass a road config whose band covers the profiles"
+            )
+    return items
 
 
 @dataclass
@@ -114,6 +215,9 @@ class CrossingResult:
         return len(self.daf)
 
 
+_SOLVER_KEYS = tuple(f.name for f in fields(SolverConfig))
+
+
 def _seeds(seeds) -> list[int]:
     if isinstance(seeds, int | np.integer) and not isinstance(seeds, bool):
         return [check_int("seeds", seeds, low=0)]
@@ -126,7 +230,13 @@ def _record(record) -> frozenset[str]:
         return frozenset()
     if isinstance(record, str):
         record = RECORDABLE if record == "all" else (record,)
-    rec = frozenset(record)
+    items = check_sequence("record", record)
+    for i, name in enumerate(items):
+        if not isinstance(name, str):
+            raise ConfigError(
+                f"record[{i}] = {name!r} is not allowed: choose from {', '.join(RECORDABLE)}"
+            )
+    rec = frozenset(items)
     bad = sorted(rec - set(RECORDABLE))
     if bad:
         raise ConfigError(
@@ -141,7 +251,7 @@ def simulate(
     road=None,
     speed: float = 10.0,
     *,
-    seeds=0,
+    seeds=None,
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
     tail_time: float = 0.0,
@@ -157,13 +267,15 @@ def simulate(
     ``bridge``/``vehicle``/``road``: preset name, dict or config (defaults: the paper's bridge,
     truck and a smooth road). ``speed`` (m/s) is constant; ``direction`` +1 drives from deck
     x = 0 towards the far end, -1 from the far end back (the road is laid along the path).
-    Each seed s draws its road from ``numpy.random.default_rng(s)``; ``profiles`` gives the
-    profiles directly instead.
+    Each seed s draws its road from ``numpy.random.default_rng(s)`` (default: ``seeds=0``);
+    ``profiles`` gives the profiles directly instead (RoadProfile objects sharing one set of
+    wavenumbers within the road's band; not together with ``seeds``).
     ``solver`` options: ``dt`` (s), ``integrator``, ``modes``, ``modal_cutoff`` (Hz),
     ``interaction``, ``initial_state``, ``contact``, ``rk_rtol``, ``rk_atol``
     (:class:`vbi_env.config.SolverConfig`). ``record``: histories to keep (see
     :data:`vbi_env.core.response.RECORDABLE`, ``"all"`` or ``()``).
     """
+    check_keys(solver, [*_SOLVER_KEYS, *_SIMULATE_ARGS], "simulate")  # typos of any argument
     scen = ScenarioConfig.coerce(
         {
             "speed": speed,
@@ -174,22 +286,35 @@ def simulate(
         },
         "simulate",
     )
-    model = build_model(bridge, vehicle, solver, scen.monitor)
-    road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))
-    check_time_step(model, scen.speed, road_model)
     rec = _record(record)
-    chunk_steps = check_int("chunk_steps", chunk_steps, low=1)
-    if profiles is None:
-        seed_list = _seeds(seeds)
-        profiles = [road_model.sample(np.random.default_rng(s)) for s in seed_list]
-    else:
-        profiles = list(profiles)
-        seed_list = [-1] * len(profiles)
-        if not profiles:
-            raise ConfigError("profiles = [] is not allowed: give at least one RoadProfile")
-    B = len(profiles)
+    chunk_steps = check_int("chunk_steps", chunk_steps, low=1, high=MAX_CHUNK_STEPS)
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"progress = {progress!r} is not allowed: must be a callable or None")
+    model = build_model(bridge, vehicle, solver, scen.monitor)
+    check_monitors(model)
+    road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))
     N = crossing_steps(model, scen.speed, scen.approach_length, scen.tail_time)
+    _check_steps(N, scen, model.dt, "simulate")
+    on_deck = model.bridge.length / (scen.speed * model.dt)
+    if on_deck < MIN_DECK_STEPS:
+        raise ConfigError(
+            f"simulate.speed = {scen.speed!r} is not allowed: the front axle crosses the "
+            f"{model.bridge.length:g} m deck in {on_deck:.3g} steps of dt = {model.dt:g} s (at "
+            f"least {MIN_DECK_STEPS}); lower the speed or dt"
+        )
+    if profiles is None:
+        seed_list = _seeds(0 if seeds is None else seeds)
+    else:
+        if seeds is not None:
+            raise ConfigError(f"seeds = {seeds!r} is not allowed: give seeds or profiles, not both")
+        profiles = _check_profiles(profiles, road_model)
+        seed_list = [-1] * len(profiles)
+    B = len(seed_list)
     x_lo, x_hi = road_range(model, scen.approach_length, scen.speed * N * model.dt)
+    check_road_table(road_model, x_lo, x_hi, B)
+    check_time_step(model, scen.speed, road_model)
+    if profiles is None:
+        profiles = [road_model.sample(np.random.default_rng(s)) for s in seed_list]
     sim = Simulator(model, road_model, B, x_min=x_lo, x_max=x_hi, direction=scen.direction)
     sim.reset(profiles, -scen.approach_length, scen.speed)
 
@@ -241,6 +366,9 @@ def simulate(
         model_info=model.describe(),
         **arrays,
     )
+
+
+_SIMULATE_ARGS = tuple(name for name in inspect.signature(simulate).parameters if name != "solver")
 
 
 def _initial_record(sim: Simulator, rec, keep) -> None:

@@ -38,7 +38,7 @@ from gymnasium import spaces
 from vbi_env.config import ConfigError, fail
 from vbi_env.core import GRAVITY, NonFiniteStateError, RoadModel, Simulator, build_model
 from vbi_env.core.model import check_time_step
-from vbi_env.core.simulate import crossing_steps, road_range
+from vbi_env.core.simulate import check_road_table, crossing_steps, road_range
 from vbi_env.envs.config import CrossingConfig
 
 __all__ = [
@@ -60,6 +60,8 @@ VEHICLE_VELOCITY_SCALE = 0.1
 SPEED_SCALE = 10.0
 
 _NEVER = np.iinfo(np.int64).max // 4
+#: Most integrator steps per call into the core (longer decision intervals go in pieces).
+MAX_ADVANCE_STEPS = 2048
 
 
 def static_reference(model, x_start: float, x_end: float, spacing: float = 0.01) -> np.ndarray:
@@ -122,6 +124,7 @@ class BatchedTask:
         )
         check_time_step(m, c.max_travel_speed, self.road_model)
         x_lo, x_hi = self._road_range()
+        check_road_table(self.road_model, x_lo, x_hi, B, c.env_id)
         self.sim = Simulator(m, self.road_model, B, x_min=x_lo, x_max=x_hi, controlled=c.controlled)
         # static reference R_S of a complete crossing, per monitor (m)
         self.static_reference = static_reference(m, self.start_position, self.exit_position)
@@ -150,6 +153,12 @@ class BatchedTask:
         self.exit_step = np.full(B, _NEVER, dtype=np.int64)
         self.end_step = np.full(B, _NEVER, dtype=np.int64)
         self._was_reset = False
+        # numerical guards: rows whose initial state is not finite, their messages, the last
+        # finite observation of each row and rows whose observation was not finite
+        self.doomed = np.zeros(B, dtype=bool)
+        self._doom_errors: dict[int, str] = {}
+        self._last_obs = np.zeros((B, self.n_obs), dtype=np.float32)
+        self._obs_failed = np.zeros(B, dtype=bool)
 
     # ------------------------------------------------------------------ construction helpers
     def _road_range(self) -> tuple[float, float]:
@@ -227,6 +236,7 @@ class BatchedTask:
             profiles, self.start_position, np.array(speeds), index=None if index is None else rows
         )
         self._was_reset = True
+        self._guard_initial_state(rows)
         if self.config.controlled:
             self.exit_step[rows] = _NEVER
             self.end_step[rows] = _NEVER
@@ -237,6 +247,33 @@ class BatchedTask:
 
     def _reset_rows(self, rows: np.ndarray) -> None:
         """Task-specific per-episode state."""
+
+    def _guard_initial_state(self, rows: np.ndarray) -> None:
+        """Rows whose initial state is not finite (e.g. an overflowing road profile) cannot run:
+        they are put at rest (so no NaN reaches an observation, or the core's checks of the
+        other rows) and end at their first step with ``truncated=True`` and the reason in
+        ``info["numerical_error"]`` (also in the reset info)."""
+        sim = self.sim
+        self._last_obs[rows] = 0.0
+        self._obs_failed[rows] = False
+        self.doomed[rows] = False
+        for r in rows:
+            self._doom_errors.pop(int(r), None)
+        finite = np.ones(len(rows), dtype=bool)
+        for name in ("s", "w_prev", "T", "monitored"):
+            finite &= np.isfinite(getattr(sim, name)[rows]).all(axis=1)
+        bad = rows[~finite]
+        if not bad.size:
+            return
+        for name in ("s", "w_prev", "T", "monitored"):
+            getattr(sim, name)[bad] = 0.0
+        sim.running.min_contact_force[bad] = self.model.static_loads
+        self.doomed[bad] = True
+        for r in bad:
+            self._doom_errors[int(r)] = (
+                "NonFiniteStateError: the initial state is not finite (the road profile or the "
+                "initial conditions overflow); the episode cannot run"
+            )
 
     def step(self, values: np.ndarray | None, frozen: np.ndarray | None = None) -> StepOutput:
         """Advance every episode by one decision interval (rows ``frozen`` stay put).
@@ -250,12 +287,26 @@ class BatchedTask:
         sim = self.sim
         B = self.batch
         frozen = self._no_rows if frozen is None else np.asarray(frozen, dtype=bool)
+        doomed = self.doomed & ~frozen  # cannot run: they stay put and fail at once
+        still = frozen | doomed
         x0, v0, k0 = sim.x.copy(), sim.speed.copy(), sim.step.copy()
         cmd, accel = self.command(values, v0)
-        if accel is not None and frozen.any():
-            accel = np.where(frozen, 0.0, accel)
-        m_row = self._steps_this_decision(x0, v0, k0, accel, frozen)
+        if accel is not None and still.any():
+            accel = np.where(still, 0.0, accel)
+        m_row = self._steps_this_decision(x0, v0, k0, accel, still)
         body_acc, failed, errors = self._advance(m_row, accel)
+        for r in np.flatnonzero(doomed):
+            failed[r] = True
+            errors[int(r)] = self._doom_errors[int(r)]
+        obs = self.observation()
+        overflow = self._obs_failed & ~frozen & ~failed
+        self._obs_failed[:] = False
+        for r in np.flatnonzero(overflow):  # the row keeps its last finite observation
+            failed[r] = True
+            errors[int(r)] = (
+                "NonFiniteStateError: the observation is not finite in float32 at "
+                f"t = {sim.step[r] * self.dt:.6g} s (the state overflows)"
+            )
         active = (m_row > 0) & ~failed
         k1 = sim.step
         terms = self.reward_terms(
@@ -272,7 +323,7 @@ class BatchedTask:
         info = self.info()
         for name, value in terms.items():
             info[f"reward_{name}"] = value
-        return StepOutput(self.observation(), reward, terminated, truncated, info, failed, errors)
+        return StepOutput(obs, reward, terminated, truncated, info, failed, errors)
 
     def _steps_this_decision(self, x0, v0, k0, accel, frozen) -> np.ndarray:
         """Integrator steps (B,) of this decision: a full interval, or the rest of the episode."""
@@ -318,9 +369,14 @@ class BatchedTask:
             rows = np.flatnonzero((m_row >= level) & ~failed)
             if not rows.size:
                 break
-            resp, rows = self._advance_guarded(int(level) - done, accel, rows, failed, errors)
-            if resp is not None:
-                body[rows] = np.maximum(body[rows], resp.max_body_acceleration)
+            n = int(level) - done
+            # long decision intervals go in pieces: the core's work arrays grow with the steps
+            pieces = [MAX_ADVANCE_STEPS] * (n // MAX_ADVANCE_STEPS) + [n % MAX_ADVANCE_STEPS]
+            for piece in pieces:
+                if piece and rows.size:
+                    resp, rows = self._advance_guarded(piece, accel, rows, failed, errors)
+                    if resp is not None:
+                        body[rows] = np.maximum(body[rows], resp.max_body_acceleration)
             done = int(level)
         return body, failed, errors
 
@@ -355,7 +411,14 @@ class BatchedTask:
         out[:, -2] = sim.x
         out[:, -1] = sim.speed
         out *= self._obs_inv_scale
-        return out.astype(np.float32)
+        with np.errstate(over="ignore", invalid="ignore"):
+            obs = out.astype(np.float32)
+        ok = np.isfinite(obs).all(axis=1)
+        if not ok.all():  # never a NaN/inf: the row's last finite one, flagged for step()
+            obs[~ok] = self._last_obs[~ok]
+            self._obs_failed |= ~ok
+        self._last_obs[ok] = obs[ok]
+        return obs
 
     def running_daf(self) -> np.ndarray:
         """(B, n_mon) running R_D / R_S; 1.0 while the static response is still zero."""
@@ -388,6 +451,11 @@ class BatchedTask:
         out = self.info()
         for name in self.reward_names:
             out[f"reward_{name}"] = np.zeros(self.batch)
+        if self.doomed.any():
+            errors = np.full(self.batch, None, dtype=object)
+            for r, msg in self._doom_errors.items():
+                errors[r] = msg
+            out["numerical_error"] = errors
         return out
 
     def _extra_info(self, out: dict[str, np.ndarray]) -> None:
@@ -595,7 +663,10 @@ def scalar_info(info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
     """Row ``row`` of a batched info dict: Python floats/bools, fresh arrays for the rest."""
     out: dict[str, Any] = {}
     for key, value in info.items():
-        out[key] = value[row].item() if value.ndim == 1 else value[row].copy()
+        if value.dtype == object:  # e.g. numerical_error: a str or None per row
+            out[key] = value[row]
+        else:
+            out[key] = value[row].item() if value.ndim == 1 else value[row].copy()
     return out
 
 

@@ -7,6 +7,7 @@ from typing import ClassVar
 import numpy as np
 
 from vbi_env.config import ConfigError
+from vbi_env.core import build_model
 from vbi_env.envs.base import ControlTask, VBIEnv
 from vbi_env.envs.config import BrakingConfig
 
@@ -20,14 +21,17 @@ class BrakingTask(ControlTask):
     reward_names: ClassVar[tuple[str, ...]] = (*ControlTask.reward_names, "target")
 
     def __init__(self, config, batch):
-        super().__init__(config, batch)
-        c = self.config
-        tp = self.deck_length if c.target_position is None else c.target_position
-        if tp > self.exit_position:
+        # checked before anything is built (the model is cached: the base class reuses it)
+        c = config
+        m = build_model(c.bridge, c.vehicle, c.solver, c.monitor)
+        exit_position = m.bridge.length + m.vehicle.length
+        tp = m.bridge.length if c.target_position is None else c.target_position
+        if tp > exit_position:
             raise ConfigError(
                 f"{c.env_id}.target_position = {tp!r} is not allowed: must be <= "
-                f"{self.exit_position:g} m (deck length + truck length), where the episode ends"
+                f"{exit_position:g} m (deck length + truck length), where the episode ends"
             )
+        super().__init__(config, batch)
         self.target_position = float(tp)
         self.target_passed = np.zeros(self.batch, dtype=bool)
         self.speed_at_target = np.zeros(self.batch)

@@ -31,6 +31,7 @@ from vbi_env.config import (
     check_keys,
     check_nonnegative,
     check_positive,
+    check_real,
     check_sequence,
     config_to_dict,
     fail,
@@ -48,14 +49,23 @@ SOLVER_KEYS: tuple[str, ...] = tuple(f.name for f in fields(SolverConfig))
 
 _SOLVER_DEFAULTS: dict[str, Any] = asdict(SolverConfig())
 
+#: Most integrator steps per ``step`` call (``decision_interval / dt``).
+MAX_STEPS_PER_DECISION = 100_000
+#: Largest reward weight (dimensionless): keeps every reward finite.
+MAX_WEIGHT = 1e6
+#: Largest acceleration command (m/s^2), 10 g.
+MAX_ACCELERATION = 100.0
+#: Largest speed of an env (m/s): 360 km/h.
+MAX_SPEED = 100.0
+
 
 def _check_range(path: str, value: Any, unit: str) -> tuple[float, float]:
     """A [low, high] pair of positive numbers with low <= high."""
     items = check_sequence(path, value, min_len=2)
     if len(items) != 2:
         fail(path, value, f"must be a pair [low, high] ({unit})")
-    lo = check_positive(f"{path}[0]", items[0], unit)
-    hi = check_positive(f"{path}[1]", items[1], unit)
+    lo = _check_speed(f"{path}[0]", items[0])
+    hi = _check_speed(f"{path}[1]", items[1])
     if hi < lo:
         fail(path, [lo, hi], f"must be increasing: [low, high] with low <= high ({unit})")
     return (lo, hi)
@@ -63,6 +73,21 @@ def _check_range(path: str, value: Any, unit: str) -> tuple[float, float]:
 
 def _check_optional_positive(path: str, value: Any, unit: str) -> float | None:
     return None if value is None else check_positive(path, value, unit)
+
+
+def _check_speed(path: str, value: Any) -> float:
+    """A speed in (0, MAX_SPEED] m/s."""
+    return check_real(path, value, low=0.0, low_open=True, high=MAX_SPEED, unit="m/s")
+
+
+def _check_weight(path: str, value: Any) -> float:
+    """A reward weight in [0, MAX_WEIGHT]."""
+    return check_real(path, value, low=0.0, high=MAX_WEIGHT)
+
+
+def _check_acceleration(path: str, value: Any) -> float:
+    """An acceleration bound in (0, MAX_ACCELERATION] m/s^2."""
+    return check_real(path, value, low=0.0, low_open=True, high=MAX_ACCELERATION, unit="m/s^2")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,12 +162,18 @@ class CrossingConfig:
                 data["decision_interval"],
                 f"must be a whole multiple (>= 1) of dt = {solver.dt:g} s",
             )
+        if steps > MAX_STEPS_PER_DECISION:
+            fail(
+                f"{path}.decision_interval",
+                data["decision_interval"],
+                f"must be at most {MAX_STEPS_PER_DECISION} steps of dt = {solver.dt:g} s",
+            )
         return {
             "bridge": BridgeConfig.coerce(data["bridge"]),
             "vehicle": VehicleConfig.coerce(data["vehicle"]),
             "road": RoadConfig.coerce(data["road"]),
             "solver": solver,
-            "speed": None if speed is None else scenario.speed,
+            "speed": None if speed is None else _check_speed(f"{path}.speed", scenario.speed),
             "approach_length": scenario.approach_length,
             "tail_time": scenario.tail_time,
             "monitor": scenario.monitor,
@@ -215,12 +246,12 @@ class _ControlConfig(CrossingConfig):
         out["initial_speed_range"] = _check_range(
             f"{path}.initial_speed_range", data["initial_speed_range"], "m/s"
         )
-        out["min_speed"] = check_positive(f"{path}.min_speed", data["min_speed"], "m/s")
-        out["max_deceleration"] = check_positive(
-            f"{path}.max_deceleration", data["max_deceleration"], "m/s^2"
+        out["min_speed"] = _check_speed(f"{path}.min_speed", data["min_speed"])
+        out["max_deceleration"] = _check_acceleration(
+            f"{path}.max_deceleration", data["max_deceleration"]
         )
         for key in ("progress_weight", "time_weight", "daf_weight", "comfort_weight"):
-            out[key] = check_nonnegative(f"{path}.{key}", data[key])
+            out[key] = _check_weight(f"{path}.{key}", data[key])
         return out
 
     @staticmethod
@@ -285,14 +316,14 @@ class SpeedControlConfig(_ControlConfig):
     def _validate(cls, data: Mapping[str, Any]) -> dict[str, Any]:
         path = cls.env_id
         out = super()._validate(data)
-        out["max_speed"] = check_positive(f"{path}.max_speed", data["max_speed"], "m/s")
+        out["max_speed"] = _check_speed(f"{path}.max_speed", data["max_speed"])
         if out["max_speed"] <= out["min_speed"]:
             fail(f"{path}.max_speed", out["max_speed"], "must be > min_speed")
-        out["speed_limit"] = check_positive(f"{path}.speed_limit", data["speed_limit"], "m/s")
-        out["max_acceleration"] = check_positive(
-            f"{path}.max_acceleration", data["max_acceleration"], "m/s^2"
+        out["speed_limit"] = _check_speed(f"{path}.speed_limit", data["speed_limit"])
+        out["max_acceleration"] = _check_acceleration(
+            f"{path}.max_acceleration", data["max_acceleration"]
         )
-        out["speed_limit_weight"] = check_nonnegative(
+        out["speed_limit_weight"] = _check_weight(
             f"{path}.speed_limit_weight", data["speed_limit_weight"]
         )
         cls._check_speeds_within(path, out, out["min_speed"], out["max_speed"])
@@ -340,7 +371,7 @@ class BrakingConfig(_ControlConfig):
     def _validate(cls, data: Mapping[str, Any]) -> dict[str, Any]:
         path = cls.env_id
         out = super()._validate(data)
-        out["target_speed"] = check_positive(f"{path}.target_speed", data["target_speed"], "m/s")
+        out["target_speed"] = _check_speed(f"{path}.target_speed", data["target_speed"])
         if out["target_speed"] < out["min_speed"]:
             fail(
                 f"{path}.target_speed",
@@ -351,7 +382,7 @@ class BrakingConfig(_ControlConfig):
         out["target_position"] = (
             None if tp is None else check_nonnegative(f"{path}.target_position", tp, "m")
         )
-        out["target_weight"] = check_nonnegative(f"{path}.target_weight", data["target_weight"])
+        out["target_weight"] = _check_weight(f"{path}.target_weight", data["target_weight"])
         cls._check_speeds_within(path, out, out["min_speed"], math.inf)
         return out
 

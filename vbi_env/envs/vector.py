@@ -161,7 +161,10 @@ class VBIVectorEnv(VectorEnv):
         info = self.task.reset_info()
         present = np.zeros(self.num_envs, dtype=bool)
         present[rows] = True
-        return self.task.observation(), _vector_info(info, present)
+        out = _vector_info(info, present)
+        if "numerical_error" in out:  # rows that cannot run (see BatchedTask)
+            out["_numerical_error"] = present & self.task.doomed
+        return self.task.observation(), out
 
     def step(self, actions):
         values = self.task.parse_actions(actions)
@@ -204,11 +207,16 @@ class VBIVectorEnv(VectorEnv):
             fresh_obs = task.observation()
             fresh = task.reset_info()
             obs[rows] = fresh_obs[rows]
+            if "numerical_error" in fresh and "numerical_error" not in info:
+                info["numerical_error"] = np.full(self.num_envs, None, dtype=object)
+                info["_numerical_error"] = np.zeros(self.num_envs, dtype=bool)
             for key, value in fresh.items():
-                info[key][rows] = value[rows]
+                if key != "numerical_error":
+                    info[key][rows] = value[rows]
             if "numerical_error" in info:
-                info["numerical_error"][rows] = None
-                info["_numerical_error"][rows] = False
+                new = fresh.get("numerical_error", np.full(self.num_envs, None, dtype=object))
+                info["numerical_error"][rows] = new[rows]
+                info["_numerical_error"][rows] = task.doomed[rows]
             info["final_obs"] = final_obs
             info["_final_obs"] = done.copy()
             info["final_info"] = final_info

@@ -52,6 +52,7 @@ from vbi_env.config import (
     check_int,
     check_keys,
     check_positive,
+    check_quantity,
     check_real,
     check_sequence,
     fail,
@@ -80,6 +81,10 @@ PAPER_LEVELS: tuple[float, ...] = (0.0, 32e-6, 128e-6, 512e-6, 2048e-6, 8192e-6)
 FIELD_SPEEDS: tuple[float, ...] = tuple(v / 3.6 for v in (10.0, 20.0, 30.0, 40.0))
 #: Profiles per cell of a ``--quick`` study.
 QUICK_PROFILES = 10
+#: Upper bound on ``study.profiles`` (crossings per cell), and on the crossings of a study
+MAX_PROFILES_PER_CELL = 1_000_000
+MAX_CROSSINGS = 10_000_000
+
 #: Integrator steps per env ``step`` in study rollouts (decision_interval = this x dt): about
 #: the core's own chunk length, where the batched loop is fastest (scripts/bench_study.py).
 ROLLOUT_STEPS = 256
@@ -280,7 +285,9 @@ class StudyConfig:
             for i, v in enumerate(check_sequence(f"{p}.speeds", speeds_raw, min_len=1))
         )
         _unique(f"{p}.speeds", list(speeds), "speed")
-        profiles = check_int(f"{p}.profiles", study.get("profiles", 100), low=1)
+        profiles = check_int(
+            f"{p}.profiles", study.get("profiles", 100), low=1, high=MAX_PROFILES_PER_CELL
+        )
         seed = check_int(f"{p}.seed", study.get("seed", 0), low=0)
         chunk = study.get("chunk_size")
         chunk = None if chunk is None else check_int(f"{p}.chunk_size", chunk, low=1)
@@ -419,12 +426,45 @@ class StudyConfig:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def validate_cells(self, path: str = "config") -> None:
-        """Build every cell's env config (raises ConfigError before anything runs)."""
+        """Build every cell's env config and check what the runs would refuse (ConfigError
+        before anything runs): the study's size, monitors where the DAF is undefined, dt
+        against the model, and each cell's step count and road table."""
+        from vbi_env.core.road import RoadModel
+        from vbi_env.core.simulate import (
+            MAX_STEPS,
+            build_model,
+            check_monitors,
+            check_road_table,
+            crossing_steps,
+            road_range,
+        )
         from vbi_env.envs.config import CrossingConfig
 
+        if self.n_crossings > MAX_CROSSINGS:
+            fail(
+                f"{path}.study.profiles",
+                self.profiles,
+                f"the study would run {self.n_crossings:,} crossings (at most {MAX_CROSSINGS:,}); "
+                "use fewer profiles, levels, conventions or speeds",
+            )
+        model = None
         for conv, _, gd, _, v in self.cells:
             try:
-                CrossingConfig.from_kwargs(**self.env_kwargs(conv, gd, v))
+                cfg = CrossingConfig.from_kwargs(**self.env_kwargs(conv, gd, v))
+                if model is None:  # bridge, vehicle, solver and monitors are the same per cell
+                    model = build_model(cfg.bridge, cfg.vehicle, cfg.solver, cfg.monitor)
+                    check_monitors(model, f"{path}.env")
+                steps = crossing_steps(model, v, cfg.approach_length, cfg.tail_time)
+                if steps > MAX_STEPS:
+                    fail(
+                        f"{path}.study.speeds",
+                        v,
+                        f"a crossing at {v:g} m/s would take {steps:.3g} steps of "
+                        f"dt = {model.dt:g} s (at most {MAX_STEPS:.3g}); raise the speed or dt",
+                    )
+                batch = min(self.profiles, self.chunk_size or 100)
+                lo, hi = road_range(model, cfg.approach_length, v * steps * model.dt)
+                check_road_table(RoadModel(cfg.road), lo, hi, batch, f"{path}.env")
             except ConfigError as err:
                 msg = str(err).replace("vbi/Crossing-v0", f"{path}.env")
                 raise ConfigError(msg) from None
@@ -456,6 +496,8 @@ def _check_env(env: Mapping[str, Any], path: str) -> dict[str, Any]:
     """The env overrides: known Crossing-v0 keys, minus those the study sets per cell."""
     defaults = _crossing_defaults()
     check_keys(env, list(defaults), path)
+    if "dt" in env:  # read by StudyConfig.dt before the cells are validated
+        check_quantity(f"{path}.dt", env["dt"], "dt")
     for key in _CELL_ENV_KEYS:
         if key in env:
             raise ConfigError(

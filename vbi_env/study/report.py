@@ -644,9 +644,9 @@ def paper_reproduction(
         "Where lift-off is rare the two agree; at the roughest level letting the wheel leave "
         f"the road lowers the mean from {m(iso, len(paper) - 1):.3f} to "
         f"{m(unilateral.summary, len(paper) - 1):.3f}. (With unilateral contact the runs' "
-        "`lift_off` flag, which reports a tensile tyre force, stays False: "
-        f"{int(unilateral.summary.lift_off.sum())} crossings flagged; separations are not "
-        "reported by the core's running maxima.)"
+        "`lift_off` flag reports a wheel that left the road: "
+        f"{', '.join(str(int(x)) for x in unilateral.summary.lift_off)} crossings per level, "
+        "against the tensile-force counts of the linear model in section 1.)"
     )
     add("")
     cal_deltas = [m(calibrated.summary, r.level) - m(iso, r.level) for r in paper.itertuples()]

@@ -1,0 +1,81 @@
+"""Bounded fuzz test: random valid and invalid configs through ``simulate``,
+``gymnasium.make`` and ``gymnasium.make_vec`` (+ a few steps with random, also invalid,
+actions). Only two outcomes are allowed: finite results, or a ``ValueError`` naming the field
+(see ``fuzz_support``). ``scripts/fuzz.py`` runs the long version.
+
+The run stops after ``BUDGET_S`` seconds of cases (so CI stays under a minute on a slow
+machine) and must have tried at least ``MIN_CASES``. The solver backend is forced to numpy:
+the optional compiled kernel would add its one-off compile time to a random case.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+
+import fuzz_support
+import numpy as np
+import pytest
+
+SEED = 20240611
+N_CASES = 450
+BUDGET_S = 40.0
+MIN_CASES = 150
+
+
+def test_fuzz_only_finite_results_or_a_validation_error():
+    counts: collections.Counter = collections.Counter()
+    failures = []
+    t0 = time.perf_counter()
+    for case in fuzz_support.cases(N_CASES, SEED, backend="numpy"):
+        outcome = fuzz_support.run_case(case, n_steps=3, time_limit=15.0)
+        counts[("valid" if case.valid else "mutated", outcome.kind)] += 1
+        if outcome.kind == "failure":
+            failures.append(f"{case.target} {case.mutations}: {outcome.detail}\n  {case.kwargs}")
+        if time.perf_counter() - t0 > BUDGET_S:
+            break
+    total = sum(counts.values())
+    print(f"\nfuzz: {total} cases in {time.perf_counter() - t0:.1f} s: {dict(counts)}")
+    assert not failures, "\n".join(failures[:10])
+    assert total >= MIN_CASES
+    # both kinds of case were exercised, and both allowed outcomes occurred
+    assert counts[("valid", "ok")] > 0.2 * total
+    assert counts[("mutated", "rejected")] > 0.2 * total
+
+
+@pytest.mark.parametrize(
+    "detail",
+    [
+        # each would be a failure: the classifier must not let them through
+        ValueError("could not broadcast input array from shape (3,) into shape (2,)"),
+        TypeError("iteration over a 0-d array"),
+        MemoryError("Unable to allocate 17.4 GiB"),
+    ],
+)
+def test_the_classifier_flags_obscure_errors(detail, monkeypatch):
+    def boom(**kwargs):
+        raise detail
+
+    monkeypatch.setattr(fuzz_support.vbi_env, "simulate", boom)
+    case = fuzz_support.Case("simulate", {})
+    assert fuzz_support.run_case(case).kind == "failure"
+
+
+def test_the_classifier_flags_non_finite_results(monkeypatch):
+    real = fuzz_support.vbi_env.simulate
+
+    def nan_daf(**kwargs):
+        res = real(**kwargs)
+        res.daf_moment = np.full_like(res.daf_moment, np.nan)
+        return res
+
+    monkeypatch.setattr(fuzz_support.vbi_env, "simulate", nan_daf)
+    case = fuzz_support.Case("simulate", {"bridge": "simply-supported", "record": ()})
+    out = fuzz_support.run_case(case)
+    assert out.kind == "failure" and "daf_moment" in out.detail
+
+
+def test_the_classifier_accepts_the_validation_error():
+    case = fuzz_support.Case("make:vbi/Crossing-v0", {"sped": 3.0}, ["typo"])
+    out = fuzz_support.run_case(case)
+    assert out.kind == "rejected" and "did you mean 'speed'" in out.detail
