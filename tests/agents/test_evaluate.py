@@ -1,0 +1,155 @@
+"""vbi-bench: the protocol's seeds and metrics, --quick end to end, bad input."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+# import the checkout's `agents` package, not this tests/agents directory as a namespace package
+_ROOT = str(Path(__file__).resolve().parents[2])
+if _ROOT not in sys.path:
+    sys.path.insert(0, _ROOT)
+if "agents" in sys.modules and getattr(sys.modules["agents"], "__file__", None) is None:
+    for _name in [m for m in sys.modules if m == "agents" or m.startswith("agents.")]:
+        del sys.modules[_name]
+
+import csv  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from agents.evaluate import (  # noqa: E402
+    COLUMNS,
+    compare_to_constant_speeds,
+    main,
+    markdown_table,
+    run_episodes,
+    summarize,
+)
+from agents.registry import (  # noqa: E402
+    DEFAULT_POLICIES,
+    TEST_SEED_START,
+    benchmark_seeds,
+    check_test_seeds,
+    check_train_seeds,
+    make_policy,
+)
+
+REQUIRED = ("task", "policy", "episodes", "return_mean", "return_ci95", "daf_mean", "daf_p95")
+
+
+def _read(path: Path) -> list[dict[str, str]]:
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_quick_runs_end_to_end(tmp_path, capsys):
+    out = tmp_path / "results.csv"
+    start = time.process_time()  # CPU time: robust to a busy shared machine
+    assert main(["--quick", "--out", str(out)]) == 0
+    assert time.process_time() - start < 60.0
+    rows = _read(out)
+    assert list(rows[0]) == list(COLUMNS)
+    assert {(r["task"], r["policy"]) for r in rows} == {
+        (t, p) for t in ("speed-control", "braking") for p in DEFAULT_POLICIES
+    }
+    for r in rows:
+        assert int(r["episodes"]) == 8 and int(r["truncated"]) == 0
+        assert all(r[c] != "" for c in (*REQUIRED, "travel_time_mean", "lift_off_rate"))
+        assert float(r["daf_p95"]) >= float(r["daf_mean"]) - 0.2
+    printed = capsys.readouterr().out
+    assert printed.startswith("| task | policy | return (95 % CI) |")
+    assert printed.count("| speed-control |") >= len(DEFAULT_POLICIES)
+
+
+def test_the_same_seeds_give_the_same_numbers():
+    policy = make_policy("rule-based", "braking")
+    seeds = benchmark_seeds(3)
+    assert seeds == [TEST_SEED_START, TEST_SEED_START + 1, TEST_SEED_START + 2]
+    a = run_episodes(policy, "braking", seeds)
+    b = run_episodes(policy, "braking", seeds)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    c = run_episodes(policy, "braking", [seeds[0], seeds[2]], batch_size=1)  # single episodes
+    np.testing.assert_allclose(c["return"], a["return"][[0, 2]], rtol=1e-9)
+
+
+def test_metrics_follow_the_protocol():
+    eps = run_episodes(make_policy("constant-speed-10", "speed-control"), "speed-control",
+                       benchmark_seeds(5))  # fmt: skip
+    row = summarize(eps, "vbi/SpeedControl-v0", "constant-speed-10")
+    assert row["task"] == "speed-control" and row["episodes"] == 5
+    ret = eps["return"]
+    half = stats.t.ppf(0.975, 4) * ret.std(ddof=1) / math.sqrt(5)
+    assert row["return_ci95"] == pytest.approx(half)
+    assert row["daf_p95"] == pytest.approx(np.percentile(eps["daf"], 95))
+    assert row["travel_time_mean"] == pytest.approx(eps["travel_time"].mean())
+    # 10 m/s over the 101.25 m from the start to the exit, after the initial speed change
+    assert 9.5 < row["travel_time_mean"] < 10.6
+    assert math.isnan(row["target_met_rate"]) and row["speed_limit_excess_mean"] >= 0
+    assert np.all(eps["daf_max"] >= eps["daf"])
+    table = markdown_table([row])
+    assert "| speed-control | constant-speed-10 |" in table and "over limit" in table
+
+
+def test_comparison_with_the_constant_speed_front():
+    rows = [
+        {"task": "braking", "policy": "ppo", "return_mean": -1.0, "return_ci95": 0.1,
+         "travel_time_mean": 6.0, "daf_mean": 1.10},
+        {"task": "braking", "policy": "constant-speed-8", "return_mean": -2.0,
+         "return_ci95": 0.1, "travel_time_mean": 8.0, "daf_mean": 1.20},
+    ]  # fmt: skip
+    sweep = [
+        {"task": "braking", "policy": "constant-speed-12", "return_mean": -7.0,
+         "return_ci95": 0.1, "travel_time_mean": 5.0, "daf_mean": 1.30},
+    ]  # fmt: skip
+    (c,) = compare_to_constant_speeds(rows, sweep)
+    assert c["best_constant_speed"] == "constant-speed-8"
+    assert c["return_gap"] == pytest.approx(1.0)
+    assert c["daf_constant_at_equal_time"] == pytest.approx(1.30 - 0.10 / 3.0)
+    assert c["daf_gap_pareto"] == pytest.approx(1.10 - 1.30)
+
+
+def test_test_seeds_must_not_overlap_the_training_seeds():
+    with pytest.raises(ValueError, match=r"test seeds \[0, 1\].*overlap the training seeds"):
+        check_test_seeds([0, 1, 10_000])
+    with pytest.raises(ValueError, match="overlap the training seeds"):
+        benchmark_seeds(10, start=9_995)
+    with pytest.raises(ValueError, match="repeat"):
+        check_test_seeds([10_000, 10_000])
+    with pytest.raises(ValueError, match="overlap the test seeds"):
+        check_train_seeds(9_990, 16)
+    assert check_test_seeds([10_000], [range(0, 10)]) == [10_000]
+    with pytest.raises(ValueError, match="overlap"):
+        check_test_seeds([20_005], [range(20_000, 20_010)])
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--policies", "ppo2"], "unknown policy 'ppo2'"),
+        (["--tasks", "braking-v1"], "unknown task 'braking-v1'"),
+        (["--seeds", "5", "10001"], "test seeds [5] (1 seed(s)) overlap the training seeds"),
+        (["--seed-start", "9000", "--episodes", "3"], "overlap the training seeds"),
+        (["--episodes", "0"], "episodes = 0 is not allowed"),
+        (["--env-config", "{bad"], "is not valid JSON"),
+        (["--env-config", '{"sped": 3}'], "unknown key 'sped'"),
+        (["--policies", "constant-speed-40", "--tasks", "speed-control"], "speed = 40 m/s"),
+    ],
+)
+def test_bad_input_is_named(tmp_path, capsys, argv, message):
+    assert main([*argv, "--out", str(tmp_path / "r.csv")]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_missing_model_files_are_named(tmp_path, capsys):
+    argv = ["--policies", "sac", "--tasks", "braking", "--model-dir", str(tmp_path), "--quick"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"model file {tmp_path / 'sac_braking.zip'} not found" in err
+    assert "train_speed_agent.py --algo sac --task braking" in err
