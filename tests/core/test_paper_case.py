@@ -49,7 +49,7 @@ def test_unilateral_contact_never_tensile_and_equals_linear_without_lift_off():
     assert uni.lift_off[0] and uni.min_contact_force.min() == 0.0
     # the wheel is airborne at least where the linear model pulls on the road
     assert np.sum(uni.contact_force == 0.0) >= 1
-    with pytest.raises(ConfigError, match="unilateral.*newmark"):
+    with pytest.raises(ConfigError, match=r"unilateral.*newmark"):
         vbi_env.simulate(contact="unilateral", integrator="rk-merson")
     mild = vbi_env.simulate(road="A", seeds=[0], record=())
     mild_u = vbi_env.simulate(road="A", seeds=[0], contact="unilateral", record=())

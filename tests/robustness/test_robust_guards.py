@@ -168,7 +168,7 @@ def test_a_coarse_dt_for_the_engine_frequency_warns():
 
     truck = {**vehicle_preset("foton-dumper")}
     truck["engine"] = {"amplitude": 1000.0, "frequency": 400.0}
-    with pytest.warns(DtWarning, match="400 Hz .the engine excitation frequency"):
+    with pytest.warns(DtWarning, match=r"400 Hz \(the engine excitation frequency"):
         vbi_env.simulate(vehicle=truck, dt=1e-3, record=())
     truck["engine"] = {"amplitude": 1000.0, "frequency": 40.0}  # 25 steps per period
     with warnings.catch_warnings():
