@@ -128,13 +128,15 @@ class RoadProfile:
             )
         if np.any(arrays["wavenumbers"] < 0):
             raise ValueError(f"wavenumbers = {wavenumbers!r} is not allowed: must be >= 0 (rad/m)")
-        self.wavenumbers = arrays["wavenumbers"]
-        self.amplitudes = arrays["amplitudes"]
-        self.phases = arrays["phases"]
+        for name, a in arrays.items():  # a profile is a value: its (copied) arrays are read-only
+            a.flags.writeable = False
+            setattr(self, name, a)
+        self._smooth = not np.any(self.amplitudes)
 
     @property
     def smooth(self) -> bool:
-        return not np.any(self.amplitudes)
+        """True when every amplitude is zero (a smooth road)."""
+        return self._smooth
 
     def _derivative(self, x: np.ndarray, order: int) -> np.ndarray:
         x = np.asarray(x, dtype=float)
