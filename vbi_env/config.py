@@ -1000,7 +1000,11 @@ class ScenarioConfig:
         d = {**asdict(cls()), **dict(data)}
         mon = d["monitor"]
         if mon is not None:
-            if isinstance(mon, int | float) and not isinstance(mon, bool):
+            if isinstance(mon, np.ndarray) and mon.ndim == 0:
+                mon = mon[()]
+            if isinstance(mon, int | float | np.integer | np.floating) and not isinstance(
+                mon, bool | np.bool_
+            ):
                 mon = [mon]
             mon = tuple(
                 check_nonnegative(f"{path}.monitor[{i}]", v, "m")

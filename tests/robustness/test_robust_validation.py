@@ -720,3 +720,23 @@ def test_study_refuses_a_cell_that_needs_too_many_steps_before_running():
 def test_study_bounds_the_number_of_profiles():
     with pytest.raises(ConfigError, match="profiles"):
         _study().from_dict({"study": {"profiles": 10**12}}).validate_cells()
+
+
+@pytest.mark.parametrize(
+    ("monitor", "message"),
+    [
+        ([[], 2.07], r"simulate\.monitor\[0\] = \[\] is not allowed: must be a real number"),
+        ([5.0, np.nan], r"simulate\.monitor\[1\] = nan"),
+        (True, r"simulate\.monitor = True is not allowed"),
+        ([], r"simulate\.monitor = \[\] is not allowed: must be a list with at least 1"),
+    ],
+)
+def test_simulate_monitor_shapes_are_validated(monitor, message):
+    """Found by scripts/fuzz.py (seed 13): a nested list reached numpy's own ValueError."""
+    with pytest.raises(ConfigError, match=message):
+        vbi_env.simulate(monitor=monitor, record=())
+
+
+@pytest.mark.parametrize("monitor", [np.array(20.0), np.int64(20), np.float64(20.0), 20])
+def test_simulate_accepts_a_scalar_monitor_of_any_real_type(monitor):
+    assert vbi_env.simulate(monitor=monitor, record=()).daf_all.shape == (1, 1)

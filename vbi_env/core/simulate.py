@@ -282,7 +282,7 @@ def simulate(
             "approach_length": approach_length,
             "tail_time": tail_time,
             "direction": direction,
-            "monitor": None if monitor is None else list(np.atleast_1d(monitor)),
+            "monitor": monitor,
         },
         "simulate",
     )
