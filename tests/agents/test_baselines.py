@@ -2,29 +2,18 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import gymnasium as gym
+import numpy as np
+import pytest
 
-# import the checkout's `agents` package, not this tests/agents directory as a namespace package
-_ROOT = str(Path(__file__).resolve().parents[2])
-if _ROOT not in sys.path:
-    sys.path.insert(0, _ROOT)
-if "agents" in sys.modules and getattr(sys.modules["agents"], "__file__", None) is None:
-    for _name in [m for m in sys.modules if m == "agents" or m.startswith("agents.")]:
-        del sys.modules[_name]
-
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from agents.baselines import (  # noqa: E402
+from agents.baselines import (
     ConstantDeceleration,
     ConstantSpeed,
     RuleBased,
     TaskSpec,
 )
-from agents.evaluate import run_episodes  # noqa: E402
-from agents.registry import BASELINE_POLICIES, make_policy  # noqa: E402
+from agents.evaluate import run_episodes
+from agents.registry import BASELINE_POLICIES, make_policy
 
 CONTROL_IDS = ("vbi/SpeedControl-v0", "vbi/Braking-v0")
 IDS = ("vbi/Crossing-v0", *CONTROL_IDS)

@@ -2,26 +2,16 @@
 
 from __future__ import annotations
 
-import sys
+import csv
+import math
+import time
 from pathlib import Path
 
-# import the checkout's `agents` package, not this tests/agents directory as a namespace package
-_ROOT = str(Path(__file__).resolve().parents[2])
-if _ROOT not in sys.path:
-    sys.path.insert(0, _ROOT)
-if "agents" in sys.modules and getattr(sys.modules["agents"], "__file__", None) is None:
-    for _name in [m for m in sys.modules if m == "agents" or m.startswith("agents.")]:
-        del sys.modules[_name]
+import numpy as np
+import pytest
+from scipy import stats
 
-import csv  # noqa: E402
-import math  # noqa: E402
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from scipy import stats  # noqa: E402
-
-from agents.evaluate import (  # noqa: E402
+from agents.evaluate import (
     COLUMNS,
     compare_to_constant_speeds,
     main,
@@ -29,7 +19,7 @@ from agents.evaluate import (  # noqa: E402
     run_episodes,
     summarize,
 )
-from agents.registry import (  # noqa: E402
+from agents.registry import (
     DEFAULT_POLICIES,
     TEST_SEED_START,
     benchmark_seeds,

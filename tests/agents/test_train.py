@@ -2,27 +2,16 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import json
 
-# import the checkout's `agents` package, not this tests/agents directory as a namespace package
-_ROOT = str(Path(__file__).resolve().parents[2])
-if _ROOT not in sys.path:
-    sys.path.insert(0, _ROOT)
-if "agents" in sys.modules and getattr(sys.modules["agents"], "__file__", None) is None:
-    for _name in [m for m in sys.modules if m == "agents" or m.startswith("agents.")]:
-        del sys.modules[_name]
-
-import json  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.evaluate import run_episodes  # noqa: E402
-from agents.registry import ALGOS, TASKS, benchmark_seeds, make_policy, model_path  # noqa: E402
-from agents.train import TrainConfig, load_policy, main, train  # noqa: E402
+from agents.evaluate import run_episodes
+from agents.registry import ALGOS, TASKS, benchmark_seeds, make_policy, model_path
+from agents.train import TrainConfig, load_policy, main, train
 
 #: one span, 5 m of approach, 0.2 s steps, a coarse class-A road: 10-25 steps per episode
 FAST = {
