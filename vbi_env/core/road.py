@@ -169,11 +169,14 @@ class RoadProfile:
         return _grid_values([self], x0, spacing, n)[0]
 
 
-def _grid_values(profiles: list[RoadProfile], x0: float, spacing: float, n: int) -> np.ndarray:
+def _grid_values(
+    profiles: list[RoadProfile], x0: float, spacing: float, n: int, plans: dict | None = None
+) -> np.ndarray:
     """(B, 3, n) values r, r', r'' of profiles sharing wavenumbers, on a uniform grid.
 
     Harmonic wavenumbers are equally spaced, so sum_k c_k exp(i omega_k x_j) is a chirp
-    z-transform in k evaluated along the unit circle with ratio exp(i d_omega h).
+    z-transform in k evaluated along the unit circle with ratio exp(i d_omega h). ``plans``:
+    a cache of chirp plans (and carriers) for repeated calls on the same grid.
     """
     out = np.zeros((len(profiles), 3, n))
     rough = [i for i, p in enumerate(profiles) if not p.smooth]
@@ -193,9 +196,16 @@ def _grid_values(profiles: list[RoadProfile], x0: float, spacing: float, n: int)
         return out
     amp = np.stack([profiles[i].amplitudes for i in rough])
     ph = np.stack([profiles[i].phases for i in rough])
-    factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)
-    carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
-    plan = _ChirpPlan(M, dw * spacing, n)
+    key = (M, float(w[0]), float(dw), float(x0), float(spacing), n)
+    cached = None if plans is None else plans.get(key)
+    if cached is None:
+        factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)
+        carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
+        cached = (factors, carrier, _ChirpPlan(M, dw * spacing, n))
+        if plans is not None:
+            plans.clear()  # one grid and one set of wavenumbers per table
+            plans[key] = cached
+    factors, carrier, plan = cached
     block = 32  # profiles per FFT batch: keeps the work arrays in cache
     for start in range(0, len(rough), block):
         sel = slice(start, start + block)
@@ -256,12 +266,15 @@ class RoadTable:
         self.n = n
         self.x_end = self.x0 + (n - 1) * self.spacing
         self._rows = None  # rows of the storage this table reads (a view), None = all
+        self._plans: dict = {}  # the chirp plan of this grid, reused by replace()
         # layout (B, n, 3): node j holds (r, r', r'') contiguous for fast gathers
         if self.smooth:
             self.values = None
         else:
             self.values = np.ascontiguousarray(
-                _grid_values(self.profiles, self.x0, self.spacing, n).transpose(0, 2, 1)
+                _grid_values(self.profiles, self.x0, self.spacing, n, self._plans).transpose(
+                    0, 2, 1
+                )
             )
         self._stack_harmonics()
 
@@ -294,9 +307,21 @@ class RoadTable:
             return
         if self.values is None:
             self.values = np.zeros((self.batch, self.n, 3))
-        self.values[idx] = _grid_values(profiles, self.x0, self.spacing, self.n).transpose(0, 2, 1)
+        self.values[idx] = _grid_values(
+            profiles, self.x0, self.spacing, self.n, self._plans
+        ).transpose(0, 2, 1)
         self.smooth = all(p.smooth for p in self.profiles)
-        self._stack_harmonics()
+        M = self.amplitudes.shape[1]
+        if all(
+            p.smooth
+            or (p.wavenumbers.shape == (M,) and np.array_equal(p.wavenumbers, self.wavenumbers))
+            for p in profiles
+        ):  # the same harmonics: only the new rows change
+            for i, p in zip(idx, profiles, strict=True):
+                self.amplitudes[i] = 0.0 if p.smooth else p.amplitudes
+                self.phases[i] = 0.0 if p.smooth else p.phases
+        else:
+            self._stack_harmonics()
 
     def view(self, rows) -> RoadTable:
         """The profiles at ``rows`` evaluated from this table's storage (no copy)."""
