@@ -28,6 +28,10 @@ FAST = {
     "decision_interval": 0.2,
 }
 ROAD = {"class": "B", "harmonics": 8}
+#: these tests overflow a state on purpose; numpy's warnings on the way are expected
+OVERFLOWS = pytest.mark.filterwarnings(
+    "ignore:overflow encountered:RuntimeWarning", "ignore:invalid value encountered:RuntimeWarning"
+)
 
 
 def _profiles(scale_row: int | None = None, scale: float = 1e305) -> list[RoadProfile]:
@@ -44,6 +48,7 @@ def _profiles(scale_row: int | None = None, scale: float = 1e305) -> list[RoadPr
 # ------------------------------------------------------------------------------------------
 
 
+@OVERFLOWS
 @pytest.mark.parametrize("backend", ["numpy", "auto"])
 def test_an_overflowing_crossing_stops_simulate_with_a_clear_error(backend):
     with pytest.raises(NonFiniteStateError, match=r"non-finite state in crossing\(s\) \[1\]") as e:
@@ -74,6 +79,7 @@ def _overflow_road(monkeypatch, env, rows: set[int] | None = None) -> None:
     monkeypatch.setattr(model, "sample", sample.__get__(model))
 
 
+@OVERFLOWS
 @pytest.mark.parametrize("env_id", IDS)
 def test_a_blow_up_truncates_the_episode_with_the_reason_in_info(env_id, monkeypatch):
     env = gym.make(env_id, **FAST)
@@ -95,6 +101,7 @@ def test_a_blow_up_truncates_the_episode_with_the_reason_in_info(env_id, monkeyp
     assert np.all(np.isfinite(obs)) and "numerical_error" not in info
 
 
+@OVERFLOWS
 @pytest.mark.parametrize("env_id", IDS)
 def test_a_blow_up_in_a_vector_env_spares_the_other_sub_envs(env_id, monkeypatch):
     n = 3
@@ -312,6 +319,7 @@ def test_dt_warning_is_raised_once_per_construction_not_per_step():
     assert sum(issubclass(w.category, DtWarning) for w in caught) == 1
 
 
+@OVERFLOWS
 def test_same_step_autoreset_into_a_doomed_episode_reports_it(monkeypatch):
     n = 2
     venv = gym.make_vec(

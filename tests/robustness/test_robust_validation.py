@@ -557,6 +557,7 @@ def test_bad_simulate_arguments_are_refused_before_it_runs(kwargs, field, monkey
     assert_rejected(lambda: vbi_env.simulate("simply-supported", **kwargs), field)
 
 
+@pytest.mark.filterwarnings("ignore::vbi_env.core.DtWarning")
 def test_road_table_memory_is_bounded_before_it_runs(monkeypatch):
     sim_mod = importlib.import_module("vbi_env.core.simulate")
 
