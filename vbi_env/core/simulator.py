@@ -89,13 +89,15 @@ class Simulator:
             return self.roads.evaluate(X[0])
         return self.roads.evaluate(X, per_profile=True)
 
-    def _kinematics(self, m: int, accel, index=None, allow_shared: bool = True):
+    def _kinematics(self, m: int, accel, index=None, allow_shared: bool = True, ends=False):
         """x, v, t, a arrays (Bk, m+1) for the next m steps of the crossings ``index`` (all if
-        None); Bk = 1 when they share their kinematics (and ``allow_shared``)."""
+        None); Bk = 1 when they share their kinematics (and ``allow_shared``). ``ends``: only
+        the columns of steps m-1 and m (Bk, 2), bitwise the last two of the full arrays (what
+        the compiled kernel's caller needs: it computes the rest itself)."""
         dt = self.model.dt
         sl = slice(None) if index is None else index
         step = self.step[sl]
-        j = np.arange(m + 1)
+        j = np.array([m - 1, m]) if ends else np.arange(m + 1)
         if not self.controlled or accel is None:
             xo, v = self.x_origin[sl], self.speed[sl]
             shared = allow_shared and bool(
@@ -214,7 +216,9 @@ class Simulator:
         if accel is not None:
             accel = np.broadcast_to(np.asarray(accel, dtype=float), (self.batch,))
         if not record and self._use_kernel(shared=False):
-            x, v, _, a, _ = self._kinematics(m_steps, accel, index=rows, allow_shared=False)
+            x, v, _, a, _ = self._kinematics(
+                m_steps, accel, index=rows, allow_shared=False, ends=True
+            )
             return self._advance_kernel(m_steps, accel, x, v, a, rows)
         sub = self._take(rows)
         try:
@@ -251,9 +255,11 @@ class Simulator:
             if not np.all(np.isfinite(accel)):
                 raise ValueError(f"accel = {accel.tolist()!r} is not allowed: must be finite")
         record = frozenset(record)
+        if not record and self._use_kernel(shared=False):  # the kernel may take it
+            x, v, t, a, shared = self._kinematics(m_steps, accel, ends=True)
+            if self._use_kernel(shared):
+                return self._advance_kernel(m_steps, accel, x, v, a, None)
         x, v, t, a, shared = self._kinematics(m_steps, accel)
-        if not record and self._use_kernel(shared):
-            return self._advance_kernel(m_steps, accel, x, v, a, None)
         coef = model.coefficients(x, v, t, a, self.direction)
         e = self.roads.forcing(
             coef.positions[0] if shared else coef.positions,
@@ -336,7 +342,8 @@ class Simulator:
 
     def _advance_kernel(self, m_steps: int, accel, x, v, a, rows) -> ChunkResponse:
         """The compiled kernel on ``rows`` (all if None); x, v, a are the kinematics of those
-        rows from :meth:`_kinematics`. Nothing changes when a state turns non-finite."""
+        rows from :meth:`_kinematics` (at least the last two steps' columns). Nothing changes
+        when a state turns non-finite."""
         model, B = self.model, self.batch
         controlled = self.controlled and accel is not None
         if controlled:
