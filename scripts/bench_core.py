@@ -15,32 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 
 import numpy as np
-import scipy
+from bench_support import machine
 
 import vbi_env
 from vbi_env.core import build_bridge, build_road, build_vehicle
 from vbi_env.core.reference import reference_crossing
-
-
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return (
-        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, scipy {scipy.__version__}"
-    )
 
 
 def best_of(fn, repeat: int) -> float:
