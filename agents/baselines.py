@@ -174,16 +174,6 @@ class TaskSpec:
             return np.zeros(a.shape, dtype=np.int64)
         return np.clip(u, -1.0, 1.0).astype(np.float32)
 
-    def acceleration_from_action(self, action: np.ndarray) -> np.ndarray:
-        """Commanded acceleration (m/s^2) of env action values (before the env's speed clip)."""
-        u = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        if self.control == "acceleration":
-            lo, hi = -self.max_deceleration, self.max_acceleration
-            return lo + 0.5 * (u + 1.0) * (hi - lo)
-        if self.control == "braking":
-            return -0.5 * (u + 1.0) * self.max_deceleration
-        return np.zeros_like(u)
-
 
 def _find_task(env: Any) -> Any:
     """The BatchedTask behind a gymnasium env, vector env, wrapper or SB3 VecEnv."""

@@ -79,7 +79,10 @@ def test_action_mapping_inverts_the_envs():
     sc = TaskSpec.from_env("vbi/SpeedControl-v0")
     u = sc.action_from_acceleration(np.array([-3.0, 0.0, 1.5, 10.0]))
     np.testing.assert_allclose(u, [-1.0, 1.0 / 3.0, 1.0, 1.0], atol=1e-7)
-    np.testing.assert_allclose(sc.acceleration_from_action(u[:3]), [-3.0, 0.0, 1.5], atol=1e-6)
+    # the env's own map (its command before the speed clip) takes the actions back
+    task = gym.make("vbi/SpeedControl-v0").unwrapped.task
+    command, _ = task.command(u[:3].astype(np.float64), np.full(3, 10.0))
+    np.testing.assert_allclose(command, [-3.0, 0.0, 1.5], atol=1e-6)
     br = TaskSpec.from_env("vbi/Braking-v0")
     u = br.action_from_acceleration(np.array([-5.0, -2.5, 0.0, 1.0]))
     np.testing.assert_allclose(u, [1.0, 0.0, -1.0, -1.0])
