@@ -121,17 +121,14 @@ EPISODE_FIELDS: tuple[str, ...] = (
 
 
 def limit_threads(n: int = 1) -> None:
-    """Use ``n`` threads in numba's kernels and torch (the machine may be shared).
+    """Use ``n`` threads in the core's compiled kernel and in torch (the machine may be shared).
 
-    The core's compiled kernel runs batches of >= 32 episodes multi-threaded; on a small or
-    busy machine one thread is several times faster than oversubscribed threads.
+    The kernel shares large enough batches between threads (``vbi_env.core.kernels``); on a
+    small or busy machine one thread is faster than oversubscribed threads.
     """
-    try:
-        import numba
+    from vbi_env.core import kernels
 
-        numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
-    except ImportError:  # pragma: no cover - numba is optional
-        pass
+    kernels.set_threads(n)
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(n)
 
@@ -756,7 +753,7 @@ def _parser() -> argparse.ArgumentParser:
         "--threads",
         type=int,
         default=1,
-        help="threads for numba and torch (default 1: the machine may be shared)",
+        help="threads for the compiled kernel and torch (default 1: the machine may be shared)",
     )
     return p
 

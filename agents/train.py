@@ -565,7 +565,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="JSON",
         help="env config keys as a JSON object (default: the task's defaults, the benchmark)",
     )
-    p.add_argument("--threads", type=int, default=1, help="torch/numba threads (default 1)")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="threads for torch and the compiled kernel (default 1)",
+    )
     p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     args = p.parse_args(argv)
     try:

@@ -1,6 +1,7 @@
 """The optional compiled kernel (numba) against the numpy path."""
 
 import itertools
+import threading
 
 import numpy as np
 import pytest
@@ -116,6 +117,30 @@ def test_blocks_and_threads_do_not_change_results():
     ref = summary(sims[0])
     assert np.array_equal(summary(sims[1]), ref)
     assert_close(summary(sims[2]), ref, rtol=1e-12)
+
+
+def test_set_threads_limits_later_calls_and_keeps_results():
+    """``kernels.set_threads`` (used by vbi-bench and training, ``--threads``) bounds the
+    threads of later calls; the results are bitwise those of the default."""
+    batch = 64
+    sims = [make("numba", controlled=True, batch=batch) for _ in range(2)]
+    acc = accelerations(batch)
+    default = kernels.THREADS
+    seen = []
+    real = kernels._serial
+    try:
+        kernels.set_threads(1)
+        assert kernels.THREADS == 1
+        kernels._serial = lambda *args: (seen.append(threading.get_ident()), real(*args))[1]
+        sims[0].advance(50, accel=acc)
+    finally:
+        kernels._serial = real
+        kernels.set_threads(default)
+    assert set(seen) == {threading.get_ident()}  # no second thread took part
+    sims[1].advance(50, accel=acc)
+    assert np.array_equal(summary(sims[0]), summary(sims[1]))
+    with pytest.raises(ValueError, match="must be >= 1"):
+        kernels.set_threads(0)
 
 
 def test_plan_covers_the_batch():

@@ -53,6 +53,7 @@ __all__ = [
     "model_arrays",
     "newmark_kernel",
     "plan",
+    "set_threads",
     "split",
 ]
 
@@ -1099,6 +1100,18 @@ def _pool() -> ThreadPoolExecutor:
     if _POOL is None:
         _POOL = ThreadPoolExecutor(max_workers=THREADS - 1, thread_name_prefix="vbi-kernel")
     return _POOL
+
+
+def set_threads(n: int) -> None:
+    """Use at most ``n`` >= 1 threads per kernel call from now on (:data:`THREADS`)."""
+    global THREADS, _POOL
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n = {n!r} is not allowed: must be >= 1 thread")
+    if n != THREADS and _POOL is not None:
+        _POOL.shutdown(wait=True)
+        _POOL = None
+    THREADS = n
 
 
 def _forget_pool() -> None:
