@@ -91,15 +91,17 @@ def test_kernel_matches_numpy(kw):
 
 
 @pytest.mark.parametrize("batch", [9, 37, 70])
-def test_lock_step_blocks_match_numpy(batch):
+def test_lock_step_blocks_match_numpy(batch, monkeypatch):
     """Padded wide blocks, several of them (shared by two threads) and one-lane remainders."""
+    monkeypatch.setattr(kernels, "THREAD_WORK", 0.0)  # two threads however short the call
     kw = {"controlled": True, "batch": batch, "steps": (50, 50, 13, 50)}
     assert_close(run("numpy", **kw), run("numba", **kw))
 
 
-def test_blocks_and_threads_do_not_change_results():
+def test_blocks_and_threads_do_not_change_results(monkeypatch):
     """A crossing's arithmetic does not depend on its block, its lane or the thread (one-lane
     blocks are compiled separately: the same to rounding)."""
+    monkeypatch.setattr(kernels, "THREAD_WORK", 0.0)  # two threads however short the call
     batch = 70
     sims = [make("numba", controlled=True, batch=batch) for _ in range(3)]
     acc = accelerations(batch)
@@ -119,9 +121,10 @@ def test_blocks_and_threads_do_not_change_results():
     assert_close(summary(sims[2]), ref, rtol=1e-12)
 
 
-def test_set_threads_limits_later_calls_and_keeps_results():
+def test_set_threads_limits_later_calls_and_keeps_results(monkeypatch):
     """``kernels.set_threads`` (used by vbi-bench and training, ``--threads``) bounds the
     threads of later calls; the results are bitwise those of the default."""
+    monkeypatch.setattr(kernels, "THREAD_WORK", 0.0)  # two threads however short the call
     batch = 64
     sims = [make("numba", controlled=True, batch=batch) for _ in range(2)]
     acc = accelerations(batch)
