@@ -144,11 +144,13 @@ def _element_polynomials(model) -> np.ndarray:
     )
 
 
-def model_arrays(model) -> tuple | None:
+def model_arrays(model, moments: bool = True) -> tuple | None:
     """The per-model constants of the kernel, in the order of its parameters, or None when
     the kernel does not cover the model (the simulator then takes the numpy path). Small
     per-axle constants are tuples: their lengths (axles, monitored outputs) are compile-time
-    constants of the kernel, and their values stay in registers."""
+    constants of the kernel, and their values stay in registers. ``moments=False``: the
+    monitored outputs are the deflections only (n_mon instead of 2 n_mon), a smaller kernel
+    for callers that never read the bending moments (the envs)."""
     blocks = _vehicle_blocks(model)
     if blocks is None:  # pragma: no cover
         return None
@@ -164,10 +166,15 @@ def model_arrays(model) -> tuple | None:
     def tup(a):
         return tuple(float(x) for x in np.ravel(a))
 
+    nm, K = model.n_monitor, int(model.n_modes)
+    poly = _element_polynomials(model)  # columns: modes | deflection ILs | moment ILs
+    rows = [model.deflection_rows, model.moment_rows] if moments else [model.deflection_rows]
+    if not moments:
+        poly = np.ascontiguousarray(poly[:, :, : K + nm])
     return (
         f64(model.bridge.nodes, dtype=np.float64),
         f64(model.bridge.element_length, dtype=np.float64),
-        _element_polynomials(model),
+        poly,
         int(model.n_modes),
         f64(model.bridge_phi.reshape(-1, 4)),
         f64(model.bridge_gamma[:, 0]),
@@ -190,8 +197,8 @@ def model_arrays(model) -> tuple | None:
         float(v.engine_frequency),
         tup(v.engine_phase),
         tup(v.load_transfer(1.0)),
-        f64(np.concatenate([model.deflection_rows, model.moment_rows])),
-        (0,) * (2 * model.n_monitor),
+        f64(np.concatenate(rows)),
+        (0,) * (len(rows) * nm),
         f64(1.0 / model.omega**2),
         bool(model.static_correction),
     )
@@ -1163,11 +1170,13 @@ def newmark_kernel(rows, kinematics, model, road, state, chunk, threads: int | N
     amplitudes, phases, wavenumbers) of the :class:`~vbi_env.core.road.RoadTable`;
     ``state`` = (w_prev, T, s_out, mon_out), arrays (B, ...) of which the rows ``rows`` are
     updated: the carried predictor and forces, the final states and the last monitored
-    outputs (B, 2 nm); ``chunk`` = (chunk_max, chunk_static, chunk_min, finite), arrays
-    (len(rows), ...) written for each position in ``rows``: max |Y| (c), max |static
-    deflection / moment| (2 nm) and min tyre compression (n) over the chunk, and whether the
-    final state and forces are finite. ``threads``: at most this many threads (default
-    :data:`THREADS`) share the work when there is enough of it (:data:`THREAD_WORK`).
+    outputs (B, >= c) with c = 2 nm (deflection | moment), or nm for
+    ``model_arrays(..., moments=False)``; ``chunk`` = (chunk_max, chunk_static, chunk_min,
+    finite), arrays (len(rows), ...) written for each position in ``rows``: max |Y| then
+    max |body acceleration| (c + n), max |static deflection / moment| (c) and min tyre
+    compression (n) over the chunk, and whether the final state and forces are finite.
+    ``threads``: at most this many threads (default :data:`THREADS`) share the work when
+    there is enough of it (:data:`THREAD_WORK`).
     """
     head = (*kinematics, *model, *road, *state)
 

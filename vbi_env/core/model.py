@@ -288,6 +288,8 @@ class CoupledModel:
         from vbi_env.core.kernels import model_arrays
 
         self.kernel_arrays = model_arrays(self)
+        #: the same without the bending moments (callers that only need deflections)
+        self.kernel_arrays_deflection = model_arrays(self, moments=False)
 
     def output_terms(self, coef: StepCoefficients) -> tuple[np.ndarray, np.ndarray]:
         """Per-step force map RT (Bk, m+1, n, c) and constant (Bk, m+1, c) of the outputs:

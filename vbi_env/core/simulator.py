@@ -37,6 +37,9 @@ class Simulator:
     follow accelerations given to :meth:`advance`; otherwise each crossing keeps the speed
     given at :meth:`reset`. ``direction``: +1 drives towards increasing deck x, -1 the other
     way; positions are path coordinates (m, 0 at the entrance driven towards).
+    ``moments``: False when the caller never reads bending moments (the envs): the compiled
+    kernel then tracks the deflections only; the moment maxima and the moment columns of
+    ``monitored`` keep their values from :meth:`reset` (the numpy path computes them anyway).
     """
 
     def __init__(
@@ -49,10 +52,12 @@ class Simulator:
         x_max: float,
         controlled: bool = False,
         direction: int = 1,
+        moments: bool = True,
     ):
         if direction not in (1, -1):
             raise ValueError(f"direction = {direction!r} is not allowed: must be 1 or -1")
         self.direction = direction
+        self.moments = bool(moments)
         self.model = model
         self.road_model = road_model
         self.batch = int(batch)
@@ -354,8 +359,10 @@ class Simulator:
         nb = len(sel)
         roads = self.roads
         nm, n = model.n_monitor, model.n_axles
-        chunk_max = np.empty((nb, 2 * nm + n))
-        chunk_static = np.empty((nb, 2 * nm))
+        moments = self.moments
+        nc = 2 * nm if moments else nm  # monitored outputs the kernel tracks
+        chunk_max = np.empty((nb, nc + n))
+        chunk_static = np.empty((nb, nc))
         chunk_min = np.empty((nb, n))
         finite = np.empty(nb, dtype=np.bool_)
         s_out = self.s.copy()
@@ -365,7 +372,7 @@ class Simulator:
         kernels.newmark_kernel(
             sel,
             (controlled, x_start, self.speed, acc, self.step, model.dt, m_steps, self.direction),
-            model.kernel_arrays,
+            model.kernel_arrays if moments else model.kernel_arrays_deflection,
             (
                 roads.kernel_values,
                 roads.x0,
@@ -382,13 +389,14 @@ class Simulator:
             self._check_finite(s_out, T_new, m_steps, rows)  # raises NonFiniteStateError
         run = self.running
         defl = chunk_max[:, :nm]
-        body = chunk_max[:, 2 * nm :]
+        body = chunk_max[:, nc:]
         if rows is None:  # in place on the whole batch
             np.maximum(run.dynamic_deflection, defl, out=run.dynamic_deflection)
-            np.maximum(run.dynamic_moment, chunk_max[:, nm : 2 * nm], out=run.dynamic_moment)
             np.maximum(run.max_body_acceleration, body, out=run.max_body_acceleration)
             np.maximum(run.static_deflection, chunk_static[:, :nm], out=run.static_deflection)
-            np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
+            if moments:
+                np.maximum(run.dynamic_moment, chunk_max[:, nm:nc], out=run.dynamic_moment)
+                np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
             np.minimum(run.min_contact_force, chunk_min, out=run.min_contact_force)
             self.step += m_steps
             self.x[:] = x[:, -1]
@@ -397,12 +405,13 @@ class Simulator:
                 self.accel[:] = a[:, -2]
         else:
             run.dynamic_deflection[sel] = np.maximum(run.dynamic_deflection[sel], defl)
-            run.dynamic_moment[sel] = np.maximum(run.dynamic_moment[sel], chunk_max[:, nm : 2 * nm])
             run.max_body_acceleration[sel] = np.maximum(run.max_body_acceleration[sel], body)
             run.static_deflection[sel] = np.maximum(
                 run.static_deflection[sel], chunk_static[:, :nm]
             )
-            run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[:, nm:])
+            if moments:
+                run.dynamic_moment[sel] = np.maximum(run.dynamic_moment[sel], chunk_max[:, nm:nc])
+                run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[:, nm:])
             run.min_contact_force[sel] = np.minimum(run.min_contact_force[sel], chunk_min)
             self.step[sel] += m_steps
             self.x[sel] = x[:, -1]

@@ -125,7 +125,10 @@ class BatchedTask:
         check_time_step(m, c.max_travel_speed, self.road_model)
         x_lo, x_hi = self._road_range()
         check_road_table(self.road_model, x_lo, x_hi, B, c.env_id)
-        self.sim = Simulator(m, self.road_model, B, x_min=x_lo, x_max=x_hi, controlled=c.controlled)
+        # the envs never read bending moments: the core tracks deflections only
+        self.sim = Simulator(
+            m, self.road_model, B, x_min=x_lo, x_max=x_hi, controlled=c.controlled, moments=False
+        )
         # static reference R_S of a complete crossing, per monitor (m)
         self.static_reference = static_reference(m, self.start_position, self.exit_position)
         self.deflection_scale = float(self.static_reference.max())
