@@ -176,3 +176,29 @@ def test_non_finite_state_raises_and_changes_nothing():
     assert err.value.crossings.tolist() == [1]
     assert np.array_equal(summary(sim), before, equal_nan=True)
     sim.advance(20, accel=np.zeros(3), rows=[0, 2])  # the others go on
+
+
+@pytest.mark.parametrize("batch", [1, 37])
+def test_deflection_only_kernel_matches_the_full_one(batch):
+    """``Simulator(moments=False)`` (the envs) runs a kernel without the bending-moment
+    outputs: states, forces, deflections and the other maxima are those of the full kernel
+    (to rounding: a different compiled function), the moment maxima stay at their reset
+    values; the numpy path is unaffected."""
+    full = make("numba", controlled=True, batch=batch)
+    lean = make("numba", controlled=True, batch=batch)
+    lean.moments = False
+    reset_moments = lean.running.dynamic_moment.copy(), lean.running.static_moment.copy()
+    acc = accelerations(batch)
+    for k, m in enumerate((500, 7, 500, 1200)):  # onto the deck and along it
+        for sim in (full, lean):
+            sim.advance(m, accel=acc * (-1) ** k)
+    nm = full.model.n_monitor
+    for name in ("s", "T", "w_prev", "x", "speed"):
+        assert_close(getattr(lean, name), getattr(full, name), rtol=1e-12)
+    assert_close(lean.monitored[:, :nm], full.monitored[:, :nm], rtol=1e-12)
+    for name in ("dynamic_deflection", "static_deflection", "max_body_acceleration"):
+        assert_close(getattr(lean.running, name), getattr(full.running, name), rtol=1e-12)
+    assert_close(lean.running.min_contact_force, full.running.min_contact_force, rtol=1e-12)
+    assert np.array_equal(lean.running.dynamic_moment, reset_moments[0])
+    assert np.array_equal(lean.running.static_moment, reset_moments[1])
+    assert full.running.dynamic_moment.max() > 0  # the full kernel did track them
