@@ -367,6 +367,12 @@ class BatchedTask:
         body = np.zeros((B, self.model.n_axles))
         failed = np.zeros(B, dtype=bool)
         errors: dict[int, str] = {}
+        m0 = int(m_row[0])
+        if 0 < m0 <= MAX_ADVANCE_STEPS and (m_row == m0).all():  # the usual step: one call
+            resp, rows = self._advance_guarded(m0, accel, None, failed, errors)
+            if resp is not None:
+                body[rows] = resp.max_body_acceleration
+            return body, failed, errors
         done = 0
         for level in np.unique(m_row[m_row > 0]):
             rows = np.flatnonzero((m_row >= level) & ~failed)
@@ -387,10 +393,14 @@ class BatchedTask:
         """``sim.advance(n, rows=rows)``; a crossing that blows up is marked failed and left at
         its last finite state (the core changes nothing when it raises), the others go on."""
         sim = self.sim
+        whole = rows is None  # all rows: no row set for the core to sort and check
+        if whole:
+            rows = np.arange(self.batch)
         while rows.size:
             try:
-                return sim.advance(n, accel=accel, rows=rows), rows
+                return sim.advance(n, accel=accel, rows=None if whole else rows), rows
             except NonFiniteStateError as err:
+                whole = False
                 bad = err.crossings if err.crossings.size else rows
                 for i in bad:
                     errors[int(i)] = f"{type(err).__name__}: {err}"
