@@ -185,7 +185,13 @@ def _grid_values(
     w = profiles[rough[0]].wavenumbers
     M = len(w)
     dw = (w[-1] - w[0]) / (M - 1) if M > 1 else 0.0
-    uniform = M > 1 and np.allclose(np.diff(w), dw, rtol=1e-9, atol=0.0)
+    checked = None if plans is None else plans.get("uniform")
+    if checked is not None and checked[0] is w:  # profiles of one road model share w
+        uniform = checked[1]
+    else:
+        uniform = M > 1 and bool(np.allclose(np.diff(w), dw, rtol=1e-9, atol=0.0))
+        if plans is not None and not w.flags.writeable:  # read-only: cannot change later
+            plans["uniform"] = (w, uniform)
     shared = all(np.array_equal(profiles[i].wavenumbers, w) for i in rough)
     if not (uniform and shared):
         # one harmonic, or wavenumbers the chirp transform cannot take: exact sums
@@ -203,8 +209,11 @@ def _grid_values(
         carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
         cached = (factors, carrier, _ChirpPlan(M, dw * spacing, n))
         if plans is not None:
+            kept = plans.get("uniform")
             plans.clear()  # one grid and one set of wavenumbers per table
             plans[key] = cached
+            if kept is not None:
+                plans["uniform"] = kept
     factors, carrier, plan = cached
     block = 32  # profiles per FFT batch: keeps the work arrays in cache
     for start in range(0, len(rough), block):
