@@ -63,11 +63,12 @@ LANES = 32
 SCALAR_BELOW = 8
 #: the cost of a crossing in a one-lane block, in lanes of a wide block (~850 vs ~200 ns)
 NARROW_COST = 4.0
-#: a second thread takes part from this much work (lanes x steps; ~200 ns each): ~2 ms, ~1 ms
-#: per thread. Handing a block to a sleeping thread costs ~0.1 ms before it starts, and two
-#: short bursts on a 2-core VM run slower together than apart (scripts/bench_env.py: a
-#: 64-env vector step of 3 200 lane-steps ran 1.3 ms on one thread, 1.5 ms on two)
-THREAD_WORK = 10000.0
+#: a second thread takes part from this much work (lanes x steps; ~180 ns each): ~5 ms. A
+#: sleeping thread starts ~0.1 ms late and short concurrent bursts run slower on a 2-core VM:
+#: SpeedControl-v0 vector envs (scripts/bench_env.py, one thread vs two) lost with two at
+#: 64 x 50 (3 200: 1.3 vs 1.5 ms per step) and 256 x 50 (12 800: 58 vs 50 k env-steps/s),
+#: broke even at 128 x 200 (25 600) and won at 256 x 200 (51 200: 20-21 k vs 15-17 k)
+THREAD_WORK = 25000.0
 #: threads sharing the blocks of a call (Python threads on the GIL-free kernel; no spinning
 #: thread pool): ``VBI_ENV_KERNEL_THREADS``, default min(2, CPUs); 1 disables
 THREADS = max(1, int(os.environ.get("VBI_ENV_KERNEL_THREADS", min(2, os.cpu_count() or 1))))
