@@ -7,7 +7,9 @@
 For each batch: a controlled :class:`~vbi_env.core.Simulator` (class C road, the default
 bridge and truck, ``backend="numba"``), its axles on the deck, and one call of ``--steps``
 steps repeated. Reported per crossing-step: the bare kernel on one thread (best wall time
-and its thread CPU time) and on ``kernels.THREADS`` threads (best wall time), and the whole
+and its thread CPU time), the same with the deflection-only outputs the envs use
+(``Simulator(moments=False)``), the kernel on ``kernels.THREADS`` threads (best wall time;
+forced, whatever :data:`~vbi_env.core.kernels.THREAD_WORK` says) and the whole
 ``Simulator.advance``. The machine may be shared: the load average is printed with the
 figures, and the best of ``--repeat`` runs of ``--calls`` calls is taken.
 """
@@ -101,7 +103,10 @@ def main(argv=None) -> int:
     if args.compile:
         compile_times()
         return 0
-    head = "  batch   1 thread: wall  (cpu)   threads: wall   advance: wall   [ns/crossing-step]"
+    head = (
+        "  batch   1 thread: wall  (cpu)   deflection only   threads: wall   advance: wall"
+        "   [ns/crossing-step]"
+    )
     print(head)
     for B in args.batch:
         sim = make_sim(B, modes=args.modes)
@@ -110,15 +115,25 @@ def main(argv=None) -> int:
         w1, c1 = best(
             lambda call=call: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
         )
-        wt, _ = best(lambda call=call: kernels.newmark_kernel(*call), args.calls, args.repeat)
+        lean = make_sim(B, modes=args.modes)
+        lean.moments = False
+        call_d = kernel_call(lean, args.steps)
+        wd, _ = best(
+            lambda call=call_d: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
+        )
+        limit, kernels.THREAD_WORK = kernels.THREAD_WORK, 0.0
+        try:
+            wt, _ = best(lambda call=call: kernels.newmark_kernel(*call), args.calls, args.repeat)
+        finally:
+            kernels.THREAD_WORK = limit
         acc = np.zeros(B)
         sim = make_sim(B, modes=args.modes)
         wa, _ = best(
             lambda sim=sim, acc=acc: sim.advance(args.steps, accel=acc), args.calls, args.repeat
         )
         print(
-            f"{B:7d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wt / cs * 1e9:14.0f} "
-            f"{wa / cs * 1e9:15.0f}"
+            f"{B:7d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wd / cs * 1e9:17.0f} "
+            f"{wt / cs * 1e9:15.0f} {wa / cs * 1e9:15.0f}"
         )
     print(f"load average: {os.getloadavg()}")
     return 0
