@@ -310,7 +310,11 @@ def _horner(c0, c1, c2, c3, x):
 #                  the cached cubic coefficients of the mode at each axle;
 #   IB (nm2, FI, NP) per monitored output: IL at each axle, its cached coefficients, Y,
 #                  max |Y|, max |static|;
-#   AB (FA, NP) per lane: kinematics and per-axle values (below).
+#   AB (FA * NP) per lane: kinematics and per-axle values (below), flat: row r is
+#                  AB[r * NP : r * NP + lanes]. NP is a compile-time constant, so every row's
+#                  offset is one and LLVM proves the rows of a pass independent (with a 2-D
+#                  array the row stride is a run-time value: the vehicle passes and the contact
+#                  solve then needed too many run-time alias checks and stayed scalar).
 # NP = lanes + 8: rows a multiple of 4 KiB apart would alias in the load/store buffers.
 # ------------------------------------------------------------------------------------------
 
@@ -374,22 +378,23 @@ def _a_rows(n):
 @_njit(inline="always")
 def _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB):
     """Path position, speed, time and effective acceleration of every lane at step j."""
+    NP = nl + 8
     tau = j * dt
     if controlled:
         for ln in range(nl):
             te = tau if tau < tstop[ln] else tstop[ln]
-            AB[A_X, ln] = x0[ln] + v0[ln] * te + 0.5 * acc[ln] * te * te
+            AB[(A_X) * NP + ln] = x0[ln] + v0[ln] * te + 0.5 * acc[ln] * te * te
             vv = v0[ln] + acc[ln] * te
-            AB[A_V, ln] = vv if vv > 0.0 else 0.0
-            AB[A_TIME, ln] = (st0[ln] + j) * dt
-            AB[A_AEFF, ln] = acc[ln] if tau < tstop[ln] else 0.0
+            AB[(A_V) * NP + ln] = vv if vv > 0.0 else 0.0
+            AB[(A_TIME) * NP + ln] = (st0[ln] + j) * dt
+            AB[(A_AEFF) * NP + ln] = acc[ln] if tau < tstop[ln] else 0.0
     else:
         for ln in range(nl):
             t_ = (st0[ln] + j) * dt
-            AB[A_TIME, ln] = t_
-            AB[A_X, ln] = x0[ln] + v0[ln] * t_
-            AB[A_V, ln] = v0[ln]
-            AB[A_AEFF, ln] = 0.0
+            AB[(A_TIME) * NP + ln] = t_
+            AB[(A_X) * NP + ln] = x0[ln] + v0[ln] * t_
+            AB[(A_V) * NP + ln] = v0[ln]
+            AB[(A_AEFF) * NP + ln] = 0.0
 
 
 @_njit(inline="always")
@@ -416,6 +421,7 @@ def _track_elements(
     """Local coordinate xi and direction / element length of each axle; a lane's cached
     cubic coefficients of the element under an axle are refreshed when the axle has left
     the element (or the deck: zero coefficients, zero shapes)."""
+    NP = nl + 8
     C = poly.shape[2]
     nm2 = C - K
     L = nodes[-1]
@@ -427,7 +433,7 @@ def _track_elements(
         off = off_t[i]
         any_moved = False
         for ln in range(nl):
-            P = AB[A_X, ln] - off
+            P = AB[(A_X) * NP + ln] - off
             xd = _deck_x(P, direction, L, L_up)
             mv = (xd < elo[i, ln]) | (xd >= ehi[i, ln])
             moved[ln] = mv
@@ -436,7 +442,7 @@ def _track_elements(
             for ln in range(nl):
                 if not moved[ln]:
                     continue
-                P = AB[A_X, ln] - off
+                P = AB[(A_X) * NP + ln] - off
                 xd = _deck_x(P, direction, L, L_up)
                 if xd < 0.0 or xd > L:
                     if ecur[i, ln] >= 0:
@@ -467,10 +473,10 @@ def _track_elements(
                 elo[i, ln] = nodes[e]
                 ehi[i, ln] = nodes[e + 1] if e < nodes.shape[0] - 2 else L_up
         for ln in range(nl):
-            P = AB[A_X, ln] - off
+            P = AB[(A_X) * NP + ln] - off
             xd = _deck_x(P, direction, L, L_up)
-            AB[XI + i, ln] = (xd - xb[i, ln]) / le[i, ln]
-            AB[DL + i, ln] = direction / le[i, ln]
+            AB[(XI + i) * NP + ln] = (xd - xb[i, ln]) / le[i, ln]
+            AB[(DL + i) * NP + ln] = direction / le[i, ln]
 
 
 @_njit(inline="always")
@@ -493,6 +499,7 @@ def _road(
 ):
     """Road elevation and slope under each axle: quintic Hermite on the lane's cached table
     cell (refreshed when the axle leaves it), the exact harmonic sum off the table."""
+    NP = nl + 8
     road_n = road_vals.shape[1]
     top = road_n - 1.0
     rows = lay[0]
@@ -502,12 +509,12 @@ def _road(
         off = off_t[i]
         refresh = False
         for ln in range(nl):
-            sc = (AB[A_X, ln] - off - road_x0) / road_h
+            sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
             jf = rcell[i, ln]
             refresh |= ~((sc >= jf) & (sc < jf + 1.0))
         if refresh:
             for ln in range(nl):
-                sc = (AB[A_X, ln] - off - road_x0) / road_h
+                sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
                 jf = rcell[i, ln]
                 if (sc >= jf) & (sc < jf + 1.0):
                     continue
@@ -525,7 +532,7 @@ def _road(
                     rv[q, i, ln] = road_vals[b, jc, q]
                     rv[3 + q, i, ln] = road_vals[b, jc + 1, q]
         for ln in range(nl):
-            sc = (AB[A_X, ln] - off - road_x0) / road_h
+            sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
             t = sc - rcell[i, ln]
             t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
             r, dr = _quintic(
@@ -538,38 +545,42 @@ def _road(
                 rv[4, i, ln],
                 rv[5, i, ln],
             )
-            AB[RR + i, ln] = r
-            AB[RDR + i, ln] = dr
+            AB[(RR + i) * NP + ln] = r
+            AB[(RDR + i) * NP + ln] = dr
         if refresh:
             for ln in range(nl):
                 if roff[i, ln]:
-                    r, dr = _road_exact(AB[A_X, ln] - off, lane_row[ln], amps, phases, wavenum)
-                    AB[RR + i, ln] = r
-                    AB[RDR + i, ln] = dr
+                    r, dr = _road_exact(
+                        AB[(A_X) * NP + ln] - off, lane_row[ln], amps, phases, wavenum
+                    )
+                    AB[(RR + i) * NP + ln] = r
+                    AB[(RDR + i) * NP + ln] = dr
 
 
 @_njit(inline="always")
 def _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB):
     """Known vertical forces on each axle's body: engine excitation and load transfer."""
+    NP = nl + 8
     FVN = lay[0][9]
     for i in range(n):
         for ln in range(nl):
-            AB[FVN + i, ln] = 0.0
+            AB[(FVN + i) * NP + ln] = 0.0
         ea = ea_t[i]
         if engine and ea != 0.0:
             ep = ep_t[i]
             for ln in range(nl):
-                AB[FVN + i, ln] += ea * np.sin(two_pi_f * AB[A_TIME, ln] + ep)
+                AB[(FVN + i) * NP + ln] += ea * np.sin(two_pi_f * AB[(A_TIME) * NP + ln] + ep)
         if controlled:
             lt = lt_t[i]
             for ln in range(nl):
-                AB[FVN + i, ln] += lt * AB[A_AEFF, ln]
+                AB[(FVN + i) * NP + ln] += lt * AB[(A_AEFF) * NP + ln]
 
 
 @_njit(inline="always")
 def _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB):
     """Step 0: shapes and modal static loads, then s_0 = w_{-1} + G_0 T_0 from the carried
     predictor (in the w rows) and forces."""
+    NP = nl + 8
     cf = lay[2]
     XI, _, TF = lay[0][:3]
     ZS = lay[0][12]
@@ -586,10 +597,10 @@ def _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB):
                     MB[k, cf + 4 * i + 1, ln],
                     MB[k, cf + 4 * i + 2, ln],
                     MB[k, cf + 4 * i + 3, ln],
-                    AB[XI + i, ln],
+                    AB[(XI + i) * NP + ln],
                 )
                 fb -= W_t[i] * phi
-                p += phi * AB[TF + i, ln]
+                p += phi * AB[(TF + i) * NP + ln]
             p *= gfac
             MB[k, M_FB, ln] = fb
             MB[k, M_PROJ, ln] = p
@@ -599,7 +610,9 @@ def _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB):
         for s_ in range(4):
             g = gv4_t[4 * i + s_]
             for ln in range(nl):
-                AB[ZS + 4 * i + s_, ln] = AB[ZW + 4 * i + s_, ln] + g * AB[TF + i, ln]
+                AB[(ZS + 4 * i + s_) * NP + ln] = (
+                    AB[(ZW + 4 * i + s_) * NP + ln] + g * AB[(TF + i) * NP + ln]
+                )
 
 
 @_njit(inline="always")
@@ -608,6 +621,7 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
     step j, the bridge predictor w_{j-1} = Phi s_{j-1} + G_{j-1} T_{j-1} + Gamma (f_{j-1} +
     f_j), and the bridge parts of E w and E G of the contact system (``gfac`` 0.0 without
     interaction: the deck then feels no tyre forces, G has no bridge rows)."""
+    NP = nl + 8
     cf = lay[2]
     rows = lay[0]
     XI = rows[0]
@@ -616,10 +630,10 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
     EG = rows[14]
     for i in range(n):
         for ln in range(nl):
-            AB[RHS + i, ln] = 0.0
+            AB[(RHS + i) * NP + ln] = 0.0
         for i2 in range(n):
             for ln in range(nl):
-                AB[EG + n * i + i2, ln] = 0.0
+                AB[(EG + n * i + i2) * NP + ln] = 0.0
     for k in range(K):
         p00 = bphi[k, 0]
         p01 = bphi[k, 1]
@@ -635,7 +649,7 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
                     MB[k, cf + 4 * i + 1, ln],
                     MB[k, cf + 4 * i + 2, ln],
                     MB[k, cf + 4 * i + 3, ln],
-                    AB[XI + i, ln],
+                    AB[(XI + i) * NP + ln],
                 )
                 MB[k, M_SH + i, ln] = phi
                 fn -= W_t[i] * phi
@@ -648,26 +662,27 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
             w1 = p10 * qk + p11 * qdk + gb * pr + gb * f
             MB[k, M_WQ, ln] = w0
             MB[k, M_WQD, ln] = w1
-            v = AB[A_V, ln]
+            v = AB[(A_V) * NP + ln]
             for i in range(n):
-                x = AB[XI + i, ln]
+                x = AB[(XI + i) * NP + ln]
                 phi = MB[k, M_SH + i, ln]
                 c1 = MB[k, cf + 4 * i + 1, ln]
                 c2 = MB[k, cf + 4 * i + 2, ln]
                 c3 = MB[k, cf + 4 * i + 3, ln]
-                dphi = ((3.0 * c3 * x + 2.0 * c2) * x + c1) * AB[DL + i, ln]
+                dphi = ((3.0 * c3 * x + 2.0 * c2) * x + c1) * AB[(DL + i) * NP + ln]
                 al = -kc_t[i] * phi - cc_t[i] * v * dphi
                 be = -cc_t[i] * phi
-                AB[RHS + i, ln] += al * w0 + be * w1
+                AB[(RHS + i) * NP + ln] += al * w0 + be * w1
                 e = (al * ga + be * gb) * gfac
                 for i2 in range(n):
-                    AB[EG + n * i + i2, ln] += e * MB[k, M_SH + i2, ln]
+                    AB[(EG + n * i + i2) * NP + ln] += e * MB[k, M_SH + i2, ln]
 
 
 @_njit(inline="always")
 def _static_shapes(lay, n, nl, nm2, W_t, IB, AB):
     """Static influence lines (deflection | moment at the monitors) at the axles and the
     running max |static deflection / moment| under the static axle loads."""
+    NP = nl + 8
     IL, CF, _, _, ST, _ = lay[1]
     XI = lay[0][0]
     for mo in range(nm2):
@@ -679,7 +694,7 @@ def _static_shapes(lay, n, nl, nm2, W_t, IB, AB):
                     IB[mo, CF + 4 * i + 1, ln],
                     IB[mo, CF + 4 * i + 2, ln],
                     IB[mo, CF + 4 * i + 3, ln],
-                    AB[XI + i, ln],
+                    AB[(XI + i) * NP + ln],
                 )
                 IB[mo, IL + i, ln] = p
                 st += W_t[i] * p
@@ -694,68 +709,88 @@ def _vehicle_solve(
     """Vehicle predictor, the contact forces T_j from (I - E G) T = E w + e, the vehicle
     states s_j = w + G T, body accelerations and tyre compressions. ``tl``: 1.0 when the
     deck carries W - T (interaction), 0.0 when it carries W."""
+    NP = nl + 8
     _, _, TF, LD, RR, RDR, RHS, CMIN, FVB, FVN, BY, BYM, ZS, ZW, EG, MAT, _ = lay[0]
+    # the vehicle predictor, one pass per state slot: its constants are read from the tuples
+    # outside the pass (a tuple read at an index that is not a constant inside the loop over
+    # lanes becomes a branch table, which keeps the loop scalar)
     for i in range(n):
-        cs = cs_t[i]
-        kci = kc_t[i]
-        cci = cc_t[i]
-        for ln in range(nl):
-            Ti = AB[TF + i, ln]
-            fsum = AB[FVB + i, ln] + AB[FVN + i, ln]
-            for s_ in range(4):
-                acc = 0.0
-                for t_ in range(4):
-                    acc += phi4_t[16 * i + 4 * s_ + t_] * AB[ZS + 4 * i + t_, ln]
-                AB[ZW + 4 * i + s_, ln] = acc + gb4_t[4 * i + s_] * fsum + gv4_t[4 * i + s_] * Ti
-            AB[RHS + i, ln] += (
-                kci * AB[ZW + 4 * i + cs, ln]
-                + cci * AB[ZW + 4 * i + cs + 2, ln]
-                - kci * AB[RR + i, ln]
-                - cci * AB[A_V, ln] * AB[RDR + i, ln]
+        for s_ in range(4):
+            ga = gb4_t[4 * i + s_]
+            gt = gv4_t[4 * i + s_]
+            p0 = phi4_t[16 * i + 4 * s_]
+            p1 = phi4_t[16 * i + 4 * s_ + 1]
+            p2 = phi4_t[16 * i + 4 * s_ + 2]
+            p3 = phi4_t[16 * i + 4 * s_ + 3]
+            for ln in range(nl):
+                AB[(ZW + 4 * i + s_) * NP + ln] = (
+                    p0 * AB[(ZS + 4 * i) * NP + ln]
+                    + p1 * AB[(ZS + 4 * i + 1) * NP + ln]
+                    + p2 * AB[(ZS + 4 * i + 2) * NP + ln]
+                    + p3 * AB[(ZS + 4 * i + 3) * NP + ln]
+                    + ga * (AB[(FVB + i) * NP + ln] + AB[(FVN + i) * NP + ln])
+                    + gt * AB[(TF + i) * NP + ln]
+                )
+    for ln in range(nl):  # axles inside: their loop unrolls and the tuple indices are constants
+        for i in range(n):
+            cs = cs_t[i]
+            kci = kc_t[i]
+            cci = cc_t[i]
+            AB[(RHS + i) * NP + ln] += (
+                kci * AB[(ZW + 4 * i + cs) * NP + ln]
+                + cci * AB[(ZW + 4 * i + cs + 2) * NP + ln]
+                - kci * AB[(RR + i) * NP + ln]
+                - cci * AB[(A_V) * NP + ln] * AB[(RDR + i) * NP + ln]
             )
     # (I - E G) T = E w + e by elimination without pivoting (diagonally dominant) and back
     # substitution, assembled and solved in registers: every loop has a constant trip count
     # and unrolls inside the pass over lanes
     for ln in range(nl):
         for r_ in range(n * n):
-            AB[MAT + r_, ln] = a0_t[r_] - AB[EG + r_, ln]
+            AB[(MAT + r_) * NP + ln] = a0_t[r_] - AB[(EG + r_) * NP + ln]
         for col in range(n):
-            inv = 1.0 / AB[MAT + n * col + col, ln]
-            AB[MAT + n * col + col, ln] = inv
+            inv = 1.0 / AB[(MAT + n * col + col) * NP + ln]
+            AB[(MAT + n * col + col) * NP + ln] = inv
             for r_ in range(n):
                 if r_ > col:
-                    fac = AB[MAT + n * r_ + col, ln] * inv
+                    fac = AB[(MAT + n * r_ + col) * NP + ln] * inv
                     for c_ in range(n):
                         if c_ > col:
-                            AB[MAT + n * r_ + c_, ln] -= fac * AB[MAT + n * col + c_, ln]
-                    AB[RHS + r_, ln] -= fac * AB[RHS + col, ln]
+                            AB[(MAT + n * r_ + c_) * NP + ln] -= (
+                                fac * AB[(MAT + n * col + c_) * NP + ln]
+                            )
+                    AB[(RHS + r_) * NP + ln] -= fac * AB[(RHS + col) * NP + ln]
         for rr_ in range(n):
             r_ = n - 1 - rr_
-            acc = AB[RHS + r_, ln]
+            acc = AB[(RHS + r_) * NP + ln]
             for c_ in range(n):
                 if c_ > r_:
-                    acc -= AB[MAT + n * r_ + c_, ln] * AB[TF + c_, ln]
-            AB[TF + r_, ln] = acc * AB[MAT + n * r_ + r_, ln]
-    for i in range(n):
-        Wi = W_t[i]
-        tb = tb_t[i]
-        ibm = ibm_t[i]
-        for ln in range(nl):
-            Ti = AB[TF + i, ln]
+                    acc -= AB[(MAT + n * r_ + c_) * NP + ln] * AB[(TF + c_) * NP + ln]
+            AB[(TF + r_) * NP + ln] = acc * AB[(MAT + n * r_ + r_) * NP + ln]
+    for ln in range(nl):  # as above: axles inside
+        for i in range(n):
+            Wi = W_t[i]
+            tb = tb_t[i]
+            ibm = ibm_t[i]
+            Ti = AB[(TF + i) * NP + ln]
             comp = Wi - Ti
-            AB[LD + i, ln] = Wi - tl * Ti
-            AB[CMIN + i, ln] = comp if comp < AB[CMIN + i, ln] else AB[CMIN + i, ln]
-            f = AB[FVN + i, ln]
+            AB[(LD + i) * NP + ln] = Wi - tl * Ti
+            AB[(CMIN + i) * NP + ln] = (
+                comp if comp < AB[(CMIN + i) * NP + ln] else AB[(CMIN + i) * NP + ln]
+            )
+            f = AB[(FVN + i) * NP + ln]
             for s_ in range(4):
-                z = AB[ZW + 4 * i + s_, ln] + gv4_t[4 * i + s_] * Ti
-                AB[ZS + 4 * i + s_, ln] = z
+                z = AB[(ZW + 4 * i + s_) * NP + ln] + gv4_t[4 * i + s_] * Ti
+                AB[(ZS + 4 * i + s_) * NP + ln] = z
                 f -= kb4_t[4 * i + s_] * z
             f -= tb * Ti
             y = f * ibm
-            AB[BY + i, ln] = y
+            AB[(BY + i) * NP + ln] = y
             ay = abs(y)
-            AB[BYM + i, ln] = ay if ay > AB[BYM + i, ln] else AB[BYM + i, ln]
-            AB[FVB + i, ln] = AB[FVN + i, ln]
+            AB[(BYM + i) * NP + ln] = (
+                ay if ay > AB[(BYM + i) * NP + ln] else AB[(BYM + i) * NP + ln]
+            )
+            AB[(FVB + i) * NP + ln] = AB[(FVN + i) * NP + ln]
 
 
 @_njit(inline="always")
@@ -763,6 +798,7 @@ def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac
     """Bridge states s_j = w + G_j T_j and the modal part of the monitored outputs, Y = rows
     . q_eff with the statically corrected q_eff = q + (phi . loads) / omega^2 (``sfac`` 1.0,
     or 0.0 without the correction), four modes per pass so that the sums stay in registers."""
+    NP = nl + 8
     Y = lay[1][2]
     TF = lay[0][2]
     LD = lay[0][3]
@@ -778,8 +814,8 @@ def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac
             u = 0.0
             for i in range(n):
                 phi = MB[k, M_SH + i, ln]
-                p += phi * AB[TF + i, ln]
-                u += phi * AB[LD + i, ln]
+                p += phi * AB[(TF + i) * NP + ln]
+                u += phi * AB[(LD + i) * NP + ln]
             p *= gfac
             MB[k, M_PROJ, ln] = p
             qk = MB[k, M_WQ, ln] + ga * p
@@ -810,6 +846,7 @@ def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac
 @_njit(inline="always")
 def _finish_outputs(lay, n, nl, nm2, sfac, IB, AB):
     """The influence-line part of the statically corrected outputs and the running max."""
+    NP = nl + 8
     IL, _, Y, YM, _, _ = lay[1]
     LD = lay[0][3]
     for mo in range(nm2):
@@ -817,7 +854,7 @@ def _finish_outputs(lay, n, nl, nm2, sfac, IB, AB):
             y = IB[mo, Y, ln]
             u = 0.0
             for i in range(n):
-                u += IB[mo, IL + i, ln] * AB[LD + i, ln]
+                u += IB[mo, IL + i, ln] * AB[(LD + i) * NP + ln]
             y += u * sfac
             IB[mo, Y, ln] = y
             ay = abs(y)
@@ -928,7 +965,7 @@ def _lanes(
     # ---- workspaces (zero: off-deck coefficients, zero maxima) and lane caches
     MB = np.zeros((K, FM, NP))
     IB = np.zeros((nm2, FI, NP))
-    AB = np.zeros((FA, NP))
+    AB = np.zeros(FA * NP)
     ecur = np.full((n, nl), -1, dtype=np.int64)
     elo = np.full((n, nl), np.inf)  # the element (or off-deck range) an axle is in: [elo, ehi)
     ehi = np.full((n, nl), -np.inf)
@@ -944,12 +981,12 @@ def _lanes(
             MB[k, M_WQ, ln] = w_prev[b, k]
             MB[k, M_WQD, ln] = w_prev[b, K + k]
         for i in range(n):
-            AB[TF + i, ln] = T_state[b, i]
-            AB[CMIN + i, ln] = np.inf
+            AB[(TF + i) * NP + ln] = T_state[b, i]
+            AB[(CMIN + i) * NP + ln] = np.inf
             for s_ in range(4):
                 r_ = slot_idx[i, s_]
                 if r_ >= 0:
-                    AB[ZW + 4 * i + s_, ln] = w_prev[b, 2 * K + r_]
+                    AB[(ZW + 4 * i + s_) * NP + ln] = w_prev[b, 2 * K + r_]
 
     for j in range(m + 1):
         _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB)
@@ -978,7 +1015,7 @@ def _lanes(
             _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB)
             for i in range(n):
                 for ln in range(nl):
-                    AB[FVB + i, ln] = AB[FVN + i, ln]
+                    AB[(FVB + i) * NP + ln] = AB[(FVN + i) * NP + ln]
             continue
         if not road_smooth:
             _road(
@@ -1028,7 +1065,7 @@ def _lanes(
                     for s_ in range(4):
                         r_ = slot_idx[i, s_]
                         if r_ >= 0:
-                            w_prev[b, 2 * K + r_] = AB[ZW + 4 * i + s_, ln]
+                            w_prev[b, 2 * K + r_] = AB[(ZW + 4 * i + s_) * NP + ln]
         _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac, MB, IB, AB)
         _finish_outputs(lay, n, nl, nm2, sfac, IB, AB)
     # ---- results: states by row, chunk extremes by position in ``rows``
@@ -1046,14 +1083,14 @@ def _lanes(
             for s_ in range(4):
                 r_ = slot_idx[i, s_]
                 if r_ >= 0:
-                    z = AB[ZS + 4 * i + s_, ln]
+                    z = AB[(ZS + 4 * i + s_) * NP + ln]
                     s_out[b, 2 * K + r_] = z
                     ok &= np.isfinite(z)
-            t_ = AB[TF + i, ln]
+            t_ = AB[(TF + i) * NP + ln]
             T_state[b, i] = t_
             ok &= np.isfinite(t_)
-            chunk_mincomp[pos, i] = AB[CMIN + i, ln]
-            chunk_max[pos, nm2 + i] = AB[BYM + i, ln]
+            chunk_mincomp[pos, i] = AB[(CMIN + i) * NP + ln]
+            chunk_max[pos, nm2 + i] = AB[(BYM + i) * NP + ln]
         for mo in range(nm2):
             mon_out[b, mo] = IB[mo, I_Y, ln]
             chunk_static[pos, mo] = IB[mo, I_ST, ln]
