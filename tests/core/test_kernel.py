@@ -155,6 +155,15 @@ def test_plan_covers_the_batch():
         assert all(0 < hi - lo <= width for lo, hi, width in blocks if width > 1)
         rest = [hi - lo for lo, hi, width in blocks if width == 1]
         assert sum(rest) < kernels.SCALAR_BELOW
+        # one call per run of equal entries: the compiled loop cuts the same blocks again
+        cut = [
+            (a, min(a + width, hi), width)
+            for lo, hi, width in kernels._joined(blocks)
+            for a in range(lo, hi, width)
+        ]
+        assert cut == [
+            (a, min(a + width, hi), width) for lo, hi, width in blocks for a in range(lo, hi, width)
+        ]
 
 
 def test_split_shares_the_work():

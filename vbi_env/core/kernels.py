@@ -1171,6 +1171,18 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_forget_pool)
 
 
+def _joined(blocks: list[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
+    """Adjacent entries of :func:`plan` of the same width as one entry: :func:`_serial` cuts
+    them into the same blocks again, in one call from Python instead of several."""
+    out: list[tuple[int, int, int]] = []
+    for lo, hi, width in blocks:
+        if out and out[-1][2] == width and out[-1][1] == lo and (lo - out[-1][0]) % width == 0:
+            out[-1] = (out[-1][0], hi, width)
+        else:
+            out.append((lo, hi, width))
+    return out
+
+
 def split(blocks: list[tuple[int, int, int]]) -> tuple[list, list]:
     """Two contiguous groups of the entries of :func:`plan` with about equal work (a crossing
     of a one-lane block costs about :data:`NARROW_COST` lanes of a wide block)."""
@@ -1219,7 +1231,7 @@ def newmark_kernel(rows, kinematics, model, road, state, chunk, threads: int | N
     head = (*kinematics, *model, *road, *state)
 
     def run(blocks):
-        for lo, hi, width in blocks:
+        for lo, hi, width in _joined(blocks):  # one compiled call per run of equal blocks
             _serial(rows[lo:hi], _lanes_of(width), *head, *(c[lo:hi] for c in chunk))
 
     blocks = plan(rows.shape[0])
