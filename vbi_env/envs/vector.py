@@ -185,7 +185,7 @@ class VBIVectorEnv(VectorEnv):
         if self.max_episode_steps is not None:
             truncated |= (self._episode_steps >= self.max_episode_steps) & moved & ~terminated
         done = terminated | truncated
-        info = _vector_info(out.info, np.ones(self.num_envs, dtype=bool))
+        info = _vector_info(out.info, np.ones(self.num_envs, dtype=bool), copy=False)
         if out.failed.any():
             errors = np.full(self.num_envs, None, dtype=object)
             for i, msg in out.errors.items():
@@ -249,11 +249,14 @@ class VBIVectorEnv(VectorEnv):
         return state
 
 
-def _vector_info(info: dict[str, np.ndarray], present: np.ndarray) -> dict[str, Any]:
-    """Gymnasium's vector info layout: each array with a ``_key`` mask of the sub-envs."""
+def _vector_info(
+    info: dict[str, np.ndarray], present: np.ndarray, copy: bool = True
+) -> dict[str, Any]:
+    """Gymnasium's vector info layout: each array with a ``_key`` mask of the sub-envs.
+    ``copy=False`` where the values are fresh arrays already (a task's step info)."""
     out: dict[str, Any] = {}
     for key, value in info.items():
-        out[key] = np.array(value)
+        out[key] = np.array(value) if copy else value
         out[f"_{key}"] = present.copy()
     return out
 
