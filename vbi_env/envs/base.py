@@ -412,25 +412,24 @@ class BatchedTask:
     def observation(self) -> np.ndarray:
         """(B, n_obs) float32 observation (layout in the module docstring)."""
         sim = self.sim
-        m = self.model
-        nm = m.n_monitor
+        nm = self.model.n_monitor
+        nv = self.model.nv
+        defl, rate = sim.deck_state()
+        z, zd = sim.vehicle_state()
         out = np.empty((self.batch, self.n_obs))
-        # as sim.deck_state() and sim.vehicle_state(), without their copies
-        out[:, :nm] = sim.monitored[:, :nm]
-        out[:, nm : 2 * nm] = sim.s[:, m.iqd] @ m.velocity_rows.T
-        out[:, 2 * nm : -2] = sim.s[:, m.iz.start : m.izd.stop]  # displacements, velocities
+        out[:, :nm] = defl
+        out[:, nm : 2 * nm] = rate
+        out[:, 2 * nm : 2 * nm + nv] = z
+        out[:, 2 * nm + nv : 2 * nm + 2 * nv] = zd
         out[:, -2] = sim.x
         out[:, -1] = sim.speed
         out *= self._obs_inv_scale
         with np.errstate(over="ignore", invalid="ignore"):
             obs = out.astype(np.float32)
         ok = np.isfinite(obs).all(axis=1)
-        if ok.all():
-            self._last_obs[:] = obs
-            return obs
-        # never a NaN/inf: the row's last finite one, flagged for step()
-        obs[~ok] = self._last_obs[~ok]
-        self._obs_failed |= ~ok
+        if not ok.all():  # never a NaN/inf: the row's last finite one, flagged for step()
+            obs[~ok] = self._last_obs[~ok]
+            self._obs_failed |= ~ok
         self._last_obs[ok] = obs[ok]
         return obs
 
