@@ -208,12 +208,10 @@ def _grid_values(
         factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)
         carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
         cached = (factors, carrier, _ChirpPlan(M, dw * spacing, n))
-        if plans is not None:
-            kept = plans.get("uniform")
-            plans.clear()  # one grid and one set of wavenumbers per table
+        if plans is not None:  # one grid and one set of wavenumbers per table
+            for old in [k for k in plans if k != "uniform"]:
+                del plans[old]
             plans[key] = cached
-            if kept is not None:
-                plans["uniform"] = kept
     factors, carrier, plan = cached
     block = 32  # profiles per FFT batch: keeps the work arrays in cache
     for start in range(0, len(rough), block):
