@@ -3,6 +3,7 @@
     python scripts/bench_kernel.py                  # batches 1 and 64, 50 steps per call
     python scripts/bench_kernel.py --batch 1 8 64 256 --repeat 9
     python scripts/bench_kernel.py --compile        # first-call compile time (empty cache)
+    python scripts/bench_kernel.py --cores          # can two threads share vector work here?
 
 For each batch: a controlled :class:`~vbi_env.core.Simulator` (class C road, the default
 bridge and truck, ``backend="numba"``), its axles on the deck, and one call of ``--steps``
@@ -12,6 +13,12 @@ and its thread CPU time), the same with the deflection-only outputs the envs use
 forced, whatever :data:`~vbi_env.core.kernels.THREAD_WORK` says) and the whole
 ``Simulator.advance``. The machine may be shared: the load average is printed with the
 figures, and the best of ``--repeat`` runs of ``--calls`` calls is taken.
+
+``--cores`` measures what a second thread adds on this machine, apart from the kernel: the
+speed-up of two threads over one on two equal pieces of (a) throughput-bound vector code
+(an L1-resident multiply-add sweep) and (b) a latency-bound scalar chain. Two independent
+cores give ~2 on both; two hyperthreads of one core (as a VM's vCPUs may be) give ~2 on (b)
+only, since they share the core's vector units.
 """
 
 from __future__ import annotations
@@ -90,6 +97,52 @@ def compile_times() -> None:
                 print(f"batch {batch:3d} first call ({what}): {float(out.stdout):6.2f} s")
 
 
+def core_scaling(repeat: int) -> None:
+    """Print the two-thread speed-ups of throughput-bound vector and latency-bound scalar work."""
+    import threading
+
+    import numba
+
+    @numba.njit(nogil=True, fastmath=True, cache=False)
+    def sweep(a, reps):  # independent multiply-adds over lanes: vector units' throughput
+        for _ in range(reps):
+            for i in range(a.shape[0]):
+                a[i] = a[i] * 0.999999 + 1e-7
+        return a[0]
+
+    @numba.njit(nogil=True, cache=False)
+    def chain(n):  # one dependent multiply-add chain: latency, not throughput
+        x = 1.0
+        for _ in range(n):
+            x = x * 1.0000001 + 1e-9
+        return x
+
+    pieces = {
+        "vector (throughput)": (sweep, [(np.ones(2048), 200_000), (np.ones(2048), 200_000)]),
+        "scalar (latency)": (chain, [(20_000_000,), (20_000_000,)]),
+    }
+    print("two threads against one on two equal pieces of work (best of runs):")
+    for name, (fn, work) in pieces.items():
+        fn(*work[0][:-1], 1)  # compile
+        serial = parallel = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            for w in work:
+                fn(*w)
+            serial = min(serial, time.perf_counter() - t0)
+            threads = [threading.Thread(target=fn, args=w) for w in work]
+            t0 = time.perf_counter()
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+            parallel = min(parallel, time.perf_counter() - t0)
+        print(
+            f"  {name:20s} one {serial * 1e3:6.1f} ms, two {parallel * 1e3:6.1f} ms: "
+            f"speed-up {serial / parallel:4.2f}"
+        )
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--batch", type=int, nargs="+", default=[1, 64])
@@ -98,10 +151,14 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=7)
     p.add_argument("--modes", type=int, default=None, help="bridge modes (default: auto)")
     p.add_argument("--compile", action="store_true", help="time compilation instead")
+    p.add_argument("--cores", action="store_true", help="two-thread speed-ups of this machine")
     args = p.parse_args(argv)
     print(f"load average: {os.getloadavg()}, {os.cpu_count()} CPUs, {kernels.THREADS} threads")
     if args.compile:
         compile_times()
+        return 0
+    if args.cores:
+        core_scaling(args.repeat)
         return 0
     head = (
         "  batch   1 thread: wall  (cpu)   deflection only   threads: wall   advance: wall"
