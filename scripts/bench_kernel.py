@@ -121,9 +121,9 @@ def core_scaling(repeat: int) -> None:
         "vector (throughput)": (sweep, [(np.ones(2048), 200_000), (np.ones(2048), 200_000)]),
         "scalar (latency)": (chain, [(20_000_000,), (20_000_000,)]),
     }
+    sweep(np.ones(8), 1), chain(1)  # compile
     print("two threads against one on two equal pieces of work (best of runs):")
     for name, (fn, work) in pieces.items():
-        fn(*work[0][:-1], 1)  # compile
         serial = parallel = np.inf
         for _ in range(repeat):
             t0 = time.perf_counter()
