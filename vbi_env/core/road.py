@@ -176,7 +176,8 @@ def _grid_values(
 
     Harmonic wavenumbers are equally spaced, so sum_k c_k exp(i omega_k x_j) is a chirp
     z-transform in k evaluated along the unit circle with ratio exp(i d_omega h). ``plans``:
-    a cache of chirp plans (and carriers) for repeated calls on the same grid.
+    a cache for repeated calls on the same grid: ``"uniform"`` the wavenumber check of the
+    last (read-only) wavenumber array, ``"grid"`` the chirp plan and carrier of the last grid.
     """
     out = np.zeros((len(profiles), 3, n))
     rough = [i for i, p in enumerate(profiles) if not p.smooth]
@@ -203,16 +204,14 @@ def _grid_values(
     amp = np.stack([profiles[i].amplitudes for i in rough])
     ph = np.stack([profiles[i].phases for i in rough])
     key = (M, float(w[0]), float(dw), float(x0), float(spacing), n)
-    cached = None if plans is None else plans.get(key)
-    if cached is None:
+    grid = None if plans is None else plans.get("grid")
+    if grid is None or grid[0] != key:
         factors = np.stack([(1j * w) ** order for order in range(3)])  # (3, M)
         carrier = np.exp(1j * w[0] * (x0 + spacing * np.arange(n)))
-        cached = (factors, carrier, _ChirpPlan(M, dw * spacing, n))
+        grid = (key, (factors, carrier, _ChirpPlan(M, dw * spacing, n)))
         if plans is not None:  # one grid and one set of wavenumbers per table
-            for old in [k for k in plans if k != "uniform"]:
-                del plans[old]
-            plans[key] = cached
-    factors, carrier, plan = cached
+            plans["grid"] = grid
+    factors, carrier, plan = grid[1]
     block = 32  # profiles per FFT batch: keeps the work arrays in cache
     for start in range(0, len(rough), block):
         sel = slice(start, start + block)
