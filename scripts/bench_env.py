@@ -21,13 +21,12 @@ import argparse
 import cProfile
 import io
 import json
-import os
-import platform
 import pstats
 import time
 
 import gymnasium as gym
 import numpy as np
+from bench_support import load, machine
 
 import vbi_env  # noqa: F401  (registers the ids)
 
@@ -136,10 +135,7 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps({"steps_per_second": results, "decision_interval": interval}, indent=2))
     else:
-        print(
-            f"vbi_env env benchmark: {platform.processor() or platform.machine()}, "
-            f"{os.cpu_count()} CPU(s), numpy {np.__version__}, gymnasium {gym.__version__}"
-        )
+        print(f"vbi_env env benchmark: {machine()}, gymnasium {gym.__version__}; {load()}")
         print(
             f"SpeedControl-v0: decision_interval = {interval} s = {steps} integrator steps, "
             f"solver backend {single.config.solver.backend!r}\n"

@@ -31,6 +31,7 @@ import tempfile
 import time
 
 import numpy as np
+from bench_support import load, machine
 
 from vbi_env.core import build_road, kernels
 from vbi_env.core.simulate import build_model
@@ -153,7 +154,7 @@ def main(argv=None) -> int:
     p.add_argument("--compile", action="store_true", help="time compilation instead")
     p.add_argument("--cores", action="store_true", help="two-thread speed-ups of this machine")
     args = p.parse_args(argv)
-    print(f"load average: {os.getloadavg()}, {os.cpu_count()} CPUs, {kernels.THREADS} threads")
+    print(f"{machine()}; {load()}; kernel threads {kernels.THREADS}")
     if args.compile:
         compile_times()
         return 0
@@ -192,7 +193,7 @@ def main(argv=None) -> int:
             f"{B:7d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wd / cs * 1e9:17.0f} "
             f"{wt / cs * 1e9:15.0f} {wa / cs * 1e9:15.0f}"
         )
-    print(f"load average: {os.getloadavg()}")
+    print(load())
     return 0
 
 
