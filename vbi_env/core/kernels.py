@@ -315,8 +315,11 @@ def _horner(c0, c1, c2, c3, x):
 #                  offset is one and LLVM proves the rows of a pass independent (with a 2-D
 #                  array the row stride is a run-time value: the vehicle passes and the contact
 #                  solve then needed too many run-time alias checks and stayed scalar).
-# NP = lanes + 8: rows a multiple of 4 KiB apart would alias in the load/store buffers.
+# NP = lanes + ROW_PAD: rows a multiple of 4 KiB apart would alias in the load/store buffers.
 # ------------------------------------------------------------------------------------------
+
+#: padding of each workspace row past its lanes (row stride NP = lanes + ROW_PAD)
+ROW_PAD = 8
 
 M_Q = 0
 M_QD = 1
@@ -378,23 +381,23 @@ def _a_rows(n):
 @_njit(inline="always")
 def _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB):
     """Path position, speed, time and effective acceleration of every lane at step j."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     tau = j * dt
     if controlled:
         for ln in range(nl):
             te = tau if tau < tstop[ln] else tstop[ln]
-            AB[(A_X) * NP + ln] = x0[ln] + v0[ln] * te + 0.5 * acc[ln] * te * te
+            AB[A_X * NP + ln] = x0[ln] + v0[ln] * te + 0.5 * acc[ln] * te * te
             vv = v0[ln] + acc[ln] * te
-            AB[(A_V) * NP + ln] = vv if vv > 0.0 else 0.0
-            AB[(A_TIME) * NP + ln] = (st0[ln] + j) * dt
-            AB[(A_AEFF) * NP + ln] = acc[ln] if tau < tstop[ln] else 0.0
+            AB[A_V * NP + ln] = vv if vv > 0.0 else 0.0
+            AB[A_TIME * NP + ln] = (st0[ln] + j) * dt
+            AB[A_AEFF * NP + ln] = acc[ln] if tau < tstop[ln] else 0.0
     else:
         for ln in range(nl):
             t_ = (st0[ln] + j) * dt
-            AB[(A_TIME) * NP + ln] = t_
-            AB[(A_X) * NP + ln] = x0[ln] + v0[ln] * t_
-            AB[(A_V) * NP + ln] = v0[ln]
-            AB[(A_AEFF) * NP + ln] = 0.0
+            AB[A_TIME * NP + ln] = t_
+            AB[A_X * NP + ln] = x0[ln] + v0[ln] * t_
+            AB[A_V * NP + ln] = v0[ln]
+            AB[A_AEFF * NP + ln] = 0.0
 
 
 @_njit(inline="always")
@@ -421,7 +424,7 @@ def _track_elements(
     """Local coordinate xi and direction / element length of each axle; a lane's cached
     cubic coefficients of the element under an axle are refreshed when the axle has left
     the element (or the deck: zero coefficients, zero shapes)."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     C = poly.shape[2]
     nm2 = C - K
     L = nodes[-1]
@@ -433,7 +436,7 @@ def _track_elements(
         off = off_t[i]
         any_moved = False
         for ln in range(nl):
-            P = AB[(A_X) * NP + ln] - off
+            P = AB[A_X * NP + ln] - off
             xd = _deck_x(P, direction, L, L_up)
             mv = (xd < elo[i, ln]) | (xd >= ehi[i, ln])
             moved[ln] = mv
@@ -442,7 +445,7 @@ def _track_elements(
             for ln in range(nl):
                 if not moved[ln]:
                     continue
-                P = AB[(A_X) * NP + ln] - off
+                P = AB[A_X * NP + ln] - off
                 xd = _deck_x(P, direction, L, L_up)
                 if xd < 0.0 or xd > L:
                     if ecur[i, ln] >= 0:
@@ -473,7 +476,7 @@ def _track_elements(
                 elo[i, ln] = nodes[e]
                 ehi[i, ln] = nodes[e + 1] if e < nodes.shape[0] - 2 else L_up
         for ln in range(nl):
-            P = AB[(A_X) * NP + ln] - off
+            P = AB[A_X * NP + ln] - off
             xd = _deck_x(P, direction, L, L_up)
             AB[(XI + i) * NP + ln] = (xd - xb[i, ln]) / le[i, ln]
             AB[(DL + i) * NP + ln] = direction / le[i, ln]
@@ -499,7 +502,7 @@ def _road(
 ):
     """Road elevation and slope under each axle: quintic Hermite on the lane's cached table
     cell (refreshed when the axle leaves it), the exact harmonic sum off the table."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     road_n = road_vals.shape[1]
     top = road_n - 1.0
     rows = lay[0]
@@ -509,12 +512,12 @@ def _road(
         off = off_t[i]
         refresh = False
         for ln in range(nl):
-            sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
+            sc = (AB[A_X * NP + ln] - off - road_x0) / road_h
             jf = rcell[i, ln]
             refresh |= ~((sc >= jf) & (sc < jf + 1.0))
         if refresh:
             for ln in range(nl):
-                sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
+                sc = (AB[A_X * NP + ln] - off - road_x0) / road_h
                 jf = rcell[i, ln]
                 if (sc >= jf) & (sc < jf + 1.0):
                     continue
@@ -532,7 +535,7 @@ def _road(
                     rv[q, i, ln] = road_vals[b, jc, q]
                     rv[3 + q, i, ln] = road_vals[b, jc + 1, q]
         for ln in range(nl):
-            sc = (AB[(A_X) * NP + ln] - off - road_x0) / road_h
+            sc = (AB[A_X * NP + ln] - off - road_x0) / road_h
             t = sc - rcell[i, ln]
             t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
             r, dr = _quintic(
@@ -551,7 +554,7 @@ def _road(
             for ln in range(nl):
                 if roff[i, ln]:
                     r, dr = _road_exact(
-                        AB[(A_X) * NP + ln] - off, lane_row[ln], amps, phases, wavenum
+                        AB[A_X * NP + ln] - off, lane_row[ln], amps, phases, wavenum
                     )
                     AB[(RR + i) * NP + ln] = r
                     AB[(RDR + i) * NP + ln] = dr
@@ -560,7 +563,7 @@ def _road(
 @_njit(inline="always")
 def _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB):
     """Known vertical forces on each axle's body: engine excitation and load transfer."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     FVN = lay[0][9]
     for i in range(n):
         for ln in range(nl):
@@ -569,18 +572,18 @@ def _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB)
         if engine and ea != 0.0:
             ep = ep_t[i]
             for ln in range(nl):
-                AB[(FVN + i) * NP + ln] += ea * np.sin(two_pi_f * AB[(A_TIME) * NP + ln] + ep)
+                AB[(FVN + i) * NP + ln] += ea * np.sin(two_pi_f * AB[A_TIME * NP + ln] + ep)
         if controlled:
             lt = lt_t[i]
             for ln in range(nl):
-                AB[(FVN + i) * NP + ln] += lt * AB[(A_AEFF) * NP + ln]
+                AB[(FVN + i) * NP + ln] += lt * AB[A_AEFF * NP + ln]
 
 
 @_njit(inline="always")
 def _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB):
     """Step 0: shapes and modal static loads, then s_0 = w_{-1} + G_0 T_0 from the carried
     predictor (in the w rows) and forces."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     cf = lay[2]
     XI, _, TF = lay[0][:3]
     ZS = lay[0][12]
@@ -621,7 +624,7 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
     step j, the bridge predictor w_{j-1} = Phi s_{j-1} + G_{j-1} T_{j-1} + Gamma (f_{j-1} +
     f_j), and the bridge parts of E w and E G of the contact system (``gfac`` 0.0 without
     interaction: the deck then feels no tyre forces, G has no bridge rows)."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     cf = lay[2]
     rows = lay[0]
     XI = rows[0]
@@ -662,7 +665,7 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
             w1 = p10 * qk + p11 * qdk + gb * pr + gb * f
             MB[k, M_WQ, ln] = w0
             MB[k, M_WQD, ln] = w1
-            v = AB[(A_V) * NP + ln]
+            v = AB[A_V * NP + ln]
             for i in range(n):
                 x = AB[(XI + i) * NP + ln]
                 phi = MB[k, M_SH + i, ln]
@@ -682,7 +685,7 @@ def _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
 def _static_shapes(lay, n, nl, nm2, W_t, IB, AB):
     """Static influence lines (deflection | moment at the monitors) at the axles and the
     running max |static deflection / moment| under the static axle loads."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     IL, CF, _, _, ST, _ = lay[1]
     XI = lay[0][0]
     for mo in range(nm2):
@@ -709,7 +712,7 @@ def _vehicle_solve(
     """Vehicle predictor, the contact forces T_j from (I - E G) T = E w + e, the vehicle
     states s_j = w + G T, body accelerations and tyre compressions. ``tl``: 1.0 when the
     deck carries W - T (interaction), 0.0 when it carries W."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     _, _, TF, LD, RR, RDR, RHS, CMIN, FVB, FVN, BY, BYM, ZS, ZW, EG, MAT, _ = lay[0]
     # the vehicle predictor, one pass per state slot: its constants are read from the tuples
     # outside the pass (a tuple read at an index that is not a constant inside the loop over
@@ -740,7 +743,7 @@ def _vehicle_solve(
                 kci * AB[(ZW + 4 * i + cs) * NP + ln]
                 + cci * AB[(ZW + 4 * i + cs + 2) * NP + ln]
                 - kci * AB[(RR + i) * NP + ln]
-                - cci * AB[(A_V) * NP + ln] * AB[(RDR + i) * NP + ln]
+                - cci * AB[A_V * NP + ln] * AB[(RDR + i) * NP + ln]
             )
     # (I - E G) T = E w + e by elimination without pivoting (diagonally dominant) and back
     # substitution, assembled and solved in registers: every loop has a constant trip count
@@ -798,7 +801,7 @@ def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac
     """Bridge states s_j = w + G_j T_j and the modal part of the monitored outputs, Y = rows
     . q_eff with the statically corrected q_eff = q + (phi . loads) / omega^2 (``sfac`` 1.0,
     or 0.0 without the correction), four modes per pass so that the sums stay in registers."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     Y = lay[1][2]
     TF = lay[0][2]
     LD = lay[0][3]
@@ -846,7 +849,7 @@ def _update_outputs(lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac
 @_njit(inline="always")
 def _finish_outputs(lay, n, nl, nm2, sfac, IB, AB):
     """The influence-line part of the statically corrected outputs and the running max."""
-    NP = nl + 8
+    NP = nl + ROW_PAD
     IL, _, Y, YM, _, _ = lay[1]
     LD = lay[0][3]
     for mo in range(nm2):
@@ -933,7 +936,7 @@ def _lanes(
     nb = hi - lo
     n = len(W_t)
     nm2 = len(mon_t)
-    NP = nl + 8
+    NP = nl + ROW_PAD
     two_pi_f = 2.0 * np.pi * eng_freq
     gfac = 1.0 if interaction else 0.0
     sfac = 1.0 if static_corr else 0.0
