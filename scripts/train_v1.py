@@ -52,15 +52,17 @@ from vbi_env.envs.sb3 import make_sb3_vec_env
 #: torch threads of the runs (``--threads``)
 THREADS = [1]
 #: env steps per run, per algorithm (the v1 table's stated budgets)
-BUDGETS: dict[str, int] = {"ppo": 300_000, "sac": 100_000}
+BUDGETS: dict[str, int] = {"ppo": 200_000, "sac": 100_000}
 #: validation evaluations per run
 EVALUATIONS = 10
-#: sub-envs of the training vector env, per algorithm
-N_ENVS: dict[str, int] = {"ppo": 16, "sac": 8}
+#: sub-envs of the training vector env, per algorithm (64: the batched env's cost per env step
+#: is 0.7 ms at 64 sub-envs against 1.8 ms at 16 on this machine, its Python overhead being per
+#: call; SAC keeps one gradient step per 8 env steps through ``gradient_steps``)
+N_ENVS: dict[str, int] = {"ppo": 64, "sac": 64}
 #: hyperparameters, per algorithm (SB3 keywords)
 HYPERPARAMETERS: dict[str, dict[str, Any]] = {
     "ppo": {
-        "n_steps": 256,
+        "n_steps": 64,
         "batch_size": 256,
         "n_epochs": 10,
         "learning_rate": 3e-4,
@@ -76,7 +78,7 @@ HYPERPARAMETERS: dict[str, dict[str, Any]] = {
         "batch_size": 256,
         "gamma": 0.99,
         "train_freq": 1,
-        "gradient_steps": 1,
+        "gradient_steps": 8,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
 }
