@@ -2,26 +2,48 @@
 
 import numpy as np
 import pytest
+from beam_reference import PAPER_CHAIN, paper_crossing_peak
 
 import vbi_env
 from vbi_env import ConfigError
 from vbi_env.core import DtWarning, NonFiniteStateError, build_road
 from vbi_env.core.constants import GRAVITY
 from vbi_env.core.plan import build_model
+from vbi_env.core.simulate import REPRODUCIBILITY_RTOL
 from vbi_env.core.simulator import Simulator
 
 
 def test_paper_bridge_frequencies():
-    f = vbi_env.build_bridge("nguyen-tri-phuong").natural_frequencies(5)
-    np.testing.assert_allclose(f, [4.4109, 4.4873, 17.523, 17.603, 39.375], rtol=1e-3)
+    """The FE model's first eight frequencies against the exact Euler-Bernoulli ones of the
+    same layout (roots of the dynamic-stiffness determinant, tests/core/beam_reference.py):
+    4.41091, 4.48731, 17.52319, 17.60279, 39.37498, 39.45753, 69.96390, 70.05283 Hz."""
+    exact = PAPER_CHAIN.frequencies(8, 75.0)
+    f = vbi_env.build_bridge("nguyen-tri-phuong").natural_frequencies(8)
+    # measured: FE (0.5 m Hermite elements) above exact by 1.2e-8 (mode 1) to 3.3e-6 (mode 8)
+    np.testing.assert_allclose(f, exact, rtol=1e-5)
+    assert np.all(f >= exact * (1 - 1e-12))  # a consistent-mass FE model is stiffer (Rayleigh)
+
+
+#: The smooth-road DAF of the paper case (docs/validation.md §8: 1.0162; README), computed
+#: with the defaults: the regression pin of the published number
+PAPER_SMOOTH_DAF = 1.016151507078702
 
 
 def test_smooth_road_daf_is_quasi_static():
     res = vbi_env.simulate(record=("deflection", "static_deflection"))
-    # docs/model.md §5: about 1.02, not the paper's 1.12 (speed parameter ~0.05)
-    assert 1.005 < res.daf[0] < 1.04
+    # docs/model.md §5: about 1.02, not the paper's 1.12 (speed parameter ~0.05); deterministic:
+    # pinned to REPRODUCIBILITY_RTOL (other BLAS builds may round differently)
+    assert res.daf[0] == pytest.approx(PAPER_SMOOTH_DAF, rel=REPRODUCIBILITY_RTOL)
+    assert round(res.daf[0], 4) == 1.0162  # as docs/validation.md prints it
     assert res.max_static_deflection[0, 0] == pytest.approx(
         np.abs(res.static_deflection[0, :, 0]).max()
+    )
+    # R_S at midspan of span 1 against the three-moment solution of the same chain, the truck's
+    # static axle loads (m g) scanned over the deck every 1 cm (= the crossing's 10 m/s x 1 ms):
+    # 15.15217 mm; measured agreement 2e-11
+    loads = np.array([5200 + 260, 8900 + 870, 8900 + 870]) * GRAVITY
+    assert res.max_static_deflection[0, 0] == pytest.approx(
+        paper_crossing_peak(11.175, loads, np.array([0.0, 3.8, 5.15])), rel=1e-9
     )
     # R_S is the influence line times the static axle loads along the path
     b = vbi_env.build_bridge("nguyen-tri-phuong")
@@ -38,6 +60,8 @@ def test_logic_control_initial_state_inflates_daf():
     eq = vbi_env.simulate(record=())
     lc = vbi_env.simulate(initial_state="logic-control", record=("contact_force",))
     assert lc.daf[0] > eq.daf[0] + 0.1
+    # docs/validation.md §8 publishes 1.4438: pinned (deterministic, REPRODUCIBILITY_RTOL)
+    assert lc.daf[0] == pytest.approx(1.4438405259064022, rel=REPRODUCIBILITY_RTOL)
     # the front axle enters at t = 0 with unstretched springs: no tyre compression yet
     assert abs(lc.contact_force[0, 0, 0]) < 1e-6 * 5460 * GRAVITY
 

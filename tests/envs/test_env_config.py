@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from envs_support import FAST, IDS
 
+from tests.core.beam_reference import paper_crossing_peak
 from vbi_env.config import BridgeConfig, ConfigError, RoadConfig, SolverConfig, VehicleConfig
+from vbi_env.core.constants import GRAVITY
 from vbi_env.envs.braking import BrakingEnv
 from vbi_env.envs.config import SOLVER_KEYS
 from vbi_env.envs.crossing import CrossingEnv
@@ -185,5 +187,12 @@ def test_observation_scales_and_names_are_documented_constants():
     assert names[-2:] == ("position", "speed")
     assert scale[-2] == pytest.approx(46.1) and scale[-1] == 10.0
     assert scale[12] == 0.01 and scale[18] == 0.1
-    # the deflection scale is the complete crossing's peak static deflection (~15 mm)
-    assert task.deflection_scale == pytest.approx(0.01515, rel=2e-3)
+    # the deflection scale is the complete crossing's peak static deflection: the largest over
+    # the six monitors, at midspan of span 2 (15.15264 mm), from the three-moment solution of
+    # the paper's chain under the truck's static axle loads m g (measured agreement 3e-11)
+    loads = np.array([5200 + 260, 8900 + 870, 8900 + 870]) * GRAVITY
+    expected = max(
+        paper_crossing_peak(x, loads, np.array([0.0, 3.8, 5.15])) for x in (11.175, 34.925)
+    )
+    assert expected == pytest.approx(0.0151526, rel=1e-5)
+    assert task.deflection_scale == pytest.approx(expected, rel=1e-9)
