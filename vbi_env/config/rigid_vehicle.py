@@ -24,7 +24,7 @@ from vbi_env.config.declare import (
     param,
 )
 from vbi_env.config.ranges import MAX_AXLES, RANGES
-from vbi_env.config.vehicle import VehicleConfig, coerce_axles
+from vbi_env.config.vehicle import PlatoonConfig, VehicleConfig, coerce_axles
 from vbi_env.errors import check_int, check_keys, check_sequence, fail
 
 __all__ = [
@@ -332,13 +332,25 @@ def is_rigid(data: Any, path: str = "vehicle") -> bool:
     return hasattr(data, "get") and "body" in data
 
 
-def coerce_vehicle(data: Any, path: str = "vehicle") -> VehicleConfig | RigidVehicleConfig:
+def coerce_vehicle(
+    data: Any, path: str = "vehicle"
+) -> VehicleConfig | RigidVehicleConfig | PlatoonConfig:
     """Build a vehicle config of either kind.
 
     :class:`RigidVehicleConfig` for a table with a ``body`` key (or such a preset), else
     :class:`~vbi_env.config.vehicle.VehicleConfig` (independent axles; ``None`` is the
-    paper's truck).
+    paper's truck). A :class:`~vbi_env.config.vehicle.PlatoonConfig` is returned as it is; a
+    list of vehicles needs its headways (:func:`vbi_env.config.platoon.coerce_platoon`).
     """
+    if isinstance(data, PlatoonConfig):
+        return data
+    if isinstance(data, list | tuple):
+        fail(
+            path,
+            data,
+            "a list of vehicles (a platoon) needs its headways: pass headway=[...] (m) beside "
+            "it (vbi_env.simulate, the vbi/Crossing-v0 key 'headway')",
+        )
     if data is not None and is_rigid(data, path):
         return RigidVehicleConfig.coerce(data, path)
     return VehicleConfig.coerce(data, path)

@@ -34,10 +34,12 @@ from vbi_env.config import (
     check_keys,
     check_sequence,
 )
+from vbi_env.config.platoon import coerce_platoon
 from vbi_env.core.plan import build_model, check_monitors, plan_crossing
 from vbi_env.core.response import RECORDABLE, vehicle_accelerations
 from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
+from vbi_env.core.vehicle import RigidBodyVehicle, Vehicle
 
 __all__ = [
     "DEFAULT_BLAS_THREADS",
@@ -112,7 +114,8 @@ def _check_profiles(profiles, road_model: RoadModel) -> list[RoadProfile]:
 class CrossingResult:
     """Results of a batch of B crossings (SI units, histories on the time grid ``time``).
 
-    B crossings, N steps, n_mon monitored points, n axles, n_v vehicle DOFs. The DAF is
+    B crossings, N steps, n_mon monitored points, n axles (of every vehicle of a platoon,
+    front to rear: ``axle_vehicle`` says whose), n_v vehicle DOFs. The DAF is
     nan where the static response at the point stays zero. Histories (B, N+1, ...) are present
     when recorded (``simulate(record=...)``), else None.
 
@@ -163,6 +166,10 @@ class CrossingResult:
         (``"vehicle"``).
     position : numpy.ndarray or None
         Front-axle position (m, 0 at the deck entrance), (B, N+1).
+    axle_vehicle : numpy.ndarray
+        Index of the vehicle of each axle (0: the front one; all 0 for one vehicle), (n,).
+    static_axle_loads : numpy.ndarray
+        Static axle loads (N, front to rear), (n,).
     """
 
     seeds: list[int]
@@ -189,6 +196,25 @@ class CrossingResult:
     vehicle_velocity: np.ndarray | None = None
     body_acceleration: np.ndarray | None = None
     position: np.ndarray | None = None
+    axle_vehicle: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    static_axle_loads: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n_vehicles(self) -> int:
+        """Number of vehicles on the lane (1 unless a platoon)."""
+        return int(self.axle_vehicle.max()) + 1 if self.axle_vehicle.size else 1
+
+    def per_vehicle(self, per_axle: np.ndarray, reduce=np.min) -> np.ndarray:
+        """Reduce a per-axle array (..., n) to one value per vehicle (..., n_vehicles).
+
+        E.g. ``per_vehicle(min_contact_force)`` is each truck's smallest tyre force (N) and
+        ``per_vehicle(static_axle_loads, np.sum)`` each truck's weight (N).
+        """
+        a = np.asarray(per_axle)
+        return np.stack(
+            [reduce(a[..., self.axle_vehicle == k], axis=-1) for k in range(self.n_vehicles)],
+            axis=-1,
+        )
 
     @property
     def im(self) -> np.ndarray:
@@ -236,6 +262,7 @@ def simulate(
     road=None,
     speed: float = 10.0,
     *,
+    headway=None,
     seeds=None,
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
@@ -255,9 +282,14 @@ def simulate(
     bridge, vehicle, road
         Preset name, dict or config (defaults: the paper's bridge, truck and a smooth road);
         a built :class:`~vbi_env.core.Bridge`, :class:`~vbi_env.core.Vehicle` or
-        :class:`~vbi_env.core.RoadModel` too.
+        :class:`~vbi_env.core.RoadModel` too. ``vehicle`` may be a list of independent-axle
+        vehicles, front to rear, in one lane at one speed (a platoon, docs/model.md §10).
     speed : float
         Constant speed (m/s).
+    headway : float or sequence of float, optional
+        With a list of n vehicles: the n - 1 gaps (m) from the rear axle of each to the front
+        axle of the next (one number: every gap), at least
+        :data:`vbi_env.config.platoon.HEADWAY` ``.low``; None with one vehicle.
     seeds : int or sequence of int, optional
         Each seed s draws its road from ``numpy.random.default_rng(s)`` (default:
         ``seeds=0``), one crossing per seed.
@@ -311,6 +343,7 @@ def simulate(
             vehicle,
             road,
             speed,
+            headway,
             seeds,
             profiles,
             approach_length,
@@ -332,6 +365,7 @@ def _simulate(
     vehicle,
     road,
     speed,
+    headway,
     seeds,
     profiles,
     approach_length,
@@ -358,6 +392,13 @@ def _simulate(
     chunk_steps = check_int("chunk_steps", chunk_steps, low=1, high=MAX_CHUNK_STEPS)
     if progress is not None and not callable(progress):
         raise ConfigError(f"progress = {progress!r} is not allowed: must be a callable or None")
+    if not isinstance(vehicle, Vehicle | RigidBodyVehicle):  # a built one is taken as it is
+        vehicle = coerce_platoon(vehicle, headway)
+    elif headway is not None:
+        raise ConfigError(
+            f"headway = {headway!r} is not allowed with a built vehicle: pass the list of "
+            "vehicles (configs, tables or preset names) with their headways"
+        )
     model = build_model(bridge, vehicle, solver, scen.monitor)
     check_monitors(model)
     road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))
@@ -431,6 +472,8 @@ def _simulate(
         lift_off=run.lift_off.copy(),
         speed=scen.speed,
         model_info=model.describe(),
+        axle_vehicle=model.vehicle.axle_vehicle.copy(),
+        static_axle_loads=np.array(model.static_loads, dtype=float),
         **arrays,
     )
 

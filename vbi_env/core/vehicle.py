@@ -26,13 +26,16 @@ class Vehicle:
 
     Parameters
     ----------
-    config : VehicleConfig
-        The validated vehicle configuration.
+    config : VehicleConfig or PlatoonConfig
+        The validated vehicle configuration; a platoon (docs/model.md §10) is one vehicle of
+        all its members' axles, each member with its own load transfer.
 
     Attributes
     ----------
     axle_offsets : numpy.ndarray
         Axle positions (m behind the front axle), shape (n,).
+    axle_vehicle : numpy.ndarray
+        Index of the vehicle of each axle (0: the front one; all 0 for one vehicle), shape (n,).
     dof_mass : numpy.ndarray
         Mass of each DOF (kg), shape (nv,).
     stiffness, damping : numpy.ndarray
@@ -95,11 +98,23 @@ class Vehicle:
         self.engine_amplitude = np.asarray(eng.amplitude, dtype=float)
         self.engine_frequency = float(eng.frequency)
         self.engine_phase = np.asarray(eng.phase, dtype=float)
-        # braking load transfer: front axle vs the centroid of the rear group (docs/model.md §2)
-        if self.n_axles > 1:
-            self.wheelbase = float(self.axle_offsets[1:].mean())
-        else:
-            self.wheelbase = 0.0
+        self.axle_vehicle = np.array(getattr(config, "axle_vehicle", [0] * self.n_axles))
+        # braking load transfer of each vehicle: its front axle vs the centroid of its rear
+        # group (docs/model.md §2): (first axle, axles, mass, cg height, wheelbase) per vehicle
+        members = getattr(config, "vehicles", (config,))
+        self._load_groups = []
+        for k, member in enumerate(members):
+            idx = np.flatnonzero(self.axle_vehicle == k)
+            rear = self.axle_offsets[idx[1:]] - self.axle_offsets[idx[0]]
+            mass = (
+                self.total_mass
+                if len(members) == 1
+                else float(sum(a.body_mass + a.axle_mass for a in member.axles))
+            )
+            wheelbase = float(rear.mean()) if rear.size else 0.0
+            self._load_groups.append((int(idx[0]), idx.size, mass, member.cg_height, wheelbase))
+        #: the (front) vehicle's load-transfer wheelbase (m)
+        self.wheelbase = self._load_groups[0][4]
 
     # ------------------------------------------------------------------------------------
     def rigid_road_matrices(self) -> tuple[np.ndarray, np.ndarray]:
@@ -132,16 +147,18 @@ class Vehicle:
         """Quasi-static longitudinal load transfer as vertical body forces (N, upward).
 
         With longitudinal acceleration a (m/s^2, negative when braking) the front axle gains
-        dF = -m a h_cg / wheelbase of load, shared equally with opposite sign by the rear axles.
-        Shape (..., n_axles); zero for a single axle.
+        dF = -m a h_cg / wheelbase of load, shared equally with opposite sign by the rear axles;
+        in a platoon, each vehicle with its own m, h_cg and wheelbase. Shape (..., n_axles);
+        zero for a single axle.
         """
         a = np.asarray(acceleration, dtype=float)[..., None]
         out = np.zeros((*a.shape[:-1], self.n_axles))
-        if self.n_axles < 2 or self.config.cg_height == 0.0:
-            return out
-        dF = self.total_mass * a[..., 0] * self.config.cg_height / self.wheelbase
-        out[..., 0] = dF  # front load grows by -dF: an upward force dF on the front body
-        out[..., 1:] = -dF[..., None] / (self.n_axles - 1)
+        for first, count, mass, height, wheelbase in self._load_groups:  # each vehicle
+            if count < 2 or height == 0.0:
+                continue
+            dF = mass * a[..., 0] * height / wheelbase
+            out[..., first] = dF  # front load grows by -dF: an upward force dF on the front body
+            out[..., first + 1 : first + count] = -dF[..., None] / (count - 1)
         return out
 
     def horizontal_force(self, acceleration: np.ndarray) -> np.ndarray:
@@ -312,6 +329,7 @@ sequence of float
         P[np.arange(n), 2 * owner + 1] = self.lever_arms
         self.body_point_map = P @ T
         self.body_dof = np.arange(nv - n)
+        self.axle_vehicle = np.zeros(n, dtype=int)  # one vehicle (no rigid-body platoons)
         self.total_mass = float(sum(b[0] for b in bodies) + m_u.sum())
         self.length = float(self.axle_offsets[-1])
         self.wheelbase = self.length
