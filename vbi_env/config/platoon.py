@@ -136,7 +136,7 @@ def _headways(headway: Any, n: int, path: str) -> tuple[float, ...]:
     if len(headway) != n - 1:
         fail(
             path,
-            headway,
+            list(headway),
             f"must be a number or a list of {n - 1} gap(s) (m) for {n} vehicles, "
             "rear axle to the next front axle",
         )
