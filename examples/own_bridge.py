@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -228,6 +229,9 @@ def study_config(
 def compare_damping(config: StudyConfig, modes: Sequence[int]) -> pd.DataFrame:
     """Run a study twice: its own Rayleigh anchoring and one matched on ``modes``.
 
+    Both runs cross the same road profiles (the same seeds), so each crossing's change of
+    1+IM is a paired difference: its mean is known far better than either run's mean.
+
     Parameters
     ----------
     config : StudyConfig
@@ -239,25 +243,38 @@ def compare_damping(config: StudyConfig, modes: Sequence[int]) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per response x section x level x speed: mean and p95 of 1+IM under each
-        anchoring (``mean_a``, ``p95_a`` the study's own; ``mean_b``, ``p95_b`` the other) and
-        the differences ``b - a``.
+        anchoring (``mean_a``, ``p95_a`` the study's own; ``mean_b``, ``p95_b`` the other),
+        the differences ``b - a`` (``mean_diff``, ``p95_diff``) and the half-width of the
+        95 % interval of ``mean_diff`` from the paired differences, 1.96 s / sqrt(n)
+        (``mean_diff_ci``).
     """
     env = config.resolved_env()
-    damping = dict(env["bridge"]["damping"])
-    other = config.replace(
-        env={
-            "bridge": {**copy.deepcopy(env["bridge"]), "damping": {**damping, "modes": list(modes)}}
-        }
-    )
+    bridge = copy.deepcopy(env["bridge"])
+    bridge["damping"] = {**bridge["damping"], "modes": list(modes)}
+    other = config.replace(env={"bridge": bridge})
     keys = ["response", "point", "x", "road_class", "gd", "speed"]
-    a = run_study(config, progress=False, figures=False).summary
-    b = run_study(other, progress=False, figures=False).summary
-    both = a[[*keys, "n", "mean", "p95"]].merge(
-        b[[*keys, "mean", "p95"]], on=keys, suffixes=("_a", "_b")
+    a = run_study(config, progress=False, figures=False)
+    b = run_study(other, progress=False, figures=False)
+    both = a.summary[[*keys, "level", "n", "mean", "p95"]].merge(
+        b.summary[[*keys, "mean", "p95"]], on=keys, suffixes=("_a", "_b")
     )
     both["mean_diff"] = both["mean_b"] - both["mean_a"]
     both["p95_diff"] = both["p95_b"] - both["p95_a"]
-    return both
+    cell = ["convention", "level", "speed", "profile"]
+    runs = a.runs.merge(b.runs, on=cell, suffixes=("_a", "_b"))
+    half = []
+    for r in both.itertuples(index=False):
+        pair = next(p for p in config.pairs if (p.response, p.point) == (r.response, r.point))
+        col = (
+            "daf"
+            if pair.primary and pair.response == "deflection"
+            else f"{r.response}.{r.point}.daf"
+        )
+        sel = runs[(runs.level == r.level) & (runs.speed == r.speed)]
+        diff = (sel[f"{col}_b"] - sel[f"{col}_a"]).dropna()
+        half.append(1.96 * diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan)
+    both["mean_diff_ci"] = half
+    return both.drop(columns="level")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -275,7 +292,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("M1", "M2"),
         help="also run with the Rayleigh damping anchored on modes M1, M2; print both",
     )
-    p.add_argument("--out", help="output folder of the study (report.md, CSVs, figures)")
+    p.add_argument(
+        "--out",
+        help="output folder of the study (report.md, CSVs, figures); with --compare-damping: "
+        "of damping_comparison.csv",
+    )
     p.add_argument("--no-figures", action="store_true", help="no PNG figures")
     return p
 
@@ -328,8 +349,12 @@ def main(argv: Sequence[str] | None = None) -> Any:
         table = compare_damping(config, args.compare_damping)
         modes = list(config.resolved_env()["bridge"]["damping"]["modes"])
         print(f"1+IM, Rayleigh 2.7 % on modes {modes} (a) and {args.compare_damping} (b):")
+        shown = table.assign(gd=table.gd * 1e6).rename(columns={"gd": "S_r 1e-6 m3"})
         with pd.option_context("display.width", 160, "display.max_rows", 500):
-            print(table.round(4).to_string(index=False))
+            print(shown.round(4).to_string(index=False))
+        if args.out is not None:
+            Path(args.out).mkdir(parents=True, exist_ok=True)
+            table.to_csv(Path(args.out) / "damping_comparison.csv", index=False)
         return table
     result = run_study(config, out=args.out, progress=False, figures=not args.no_figures)
     print(result.table())

@@ -7,18 +7,45 @@ through its attributes ``config``, ``summary``, ``runs``) and runs nothing.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from vbi_env.config import DampingConfig
+from vbi_env.core import build_bridge, build_model
 from vbi_env.study.codes import code_values
 from vbi_env.study.confidence import BOOTSTRAP_RESAMPLES, profiles_for_mean
 from vbi_env.study.figures import EXTRA_FIGURES, FIGURES, fit_label, fit_mean_curve
 from vbi_env.study.values import speed_label
 
-__all__ = ["markdown_table", "skewness", "summary_table", "write_report"]
+__all__ = [
+    "DAMPING_SENSITIVITY",
+    "DAMPING_SENSITIVITY_COMMAND",
+    "markdown_table",
+    "skewness",
+    "summary_table",
+    "write_report",
+]
+
+#: The command that measured :data:`DAMPING_SENSITIVITY` (25 s on two busy cores).
+DAMPING_SENSITIVITY_COMMAND = (
+    "python examples/own_bridge.py --study paper-table3 --compare-damping 1 3 --profiles 100 "
+    "--level 128e-6 --level 512e-6 --level 2048e-6"
+)
+#: Measured on the paper's bridge (paper-table3, FOTON truck, 10 m/s, 100 profiles, seeds
+#: 0..99): the change of 1+IM when the Rayleigh damping's 2.7 % is matched on modes 1 and 3
+#: instead of 1 and 2. Per group of sections, at S_r = 128, 512, 2048 x 1e-6 m³: the largest
+#: change of the mean and of the p95 over the group's sections (b - a, signed).
+DAMPING_SENSITIVITY: tuple[tuple[str, tuple[tuple[float, float], ...]], ...] = (
+    ("deflection, midspans", ((0.000, 0.000), (0.000, 0.001), (0.001, 0.002))),
+    ("deflection, link-slab middle", ((0.001, 0.003), (0.003, 0.013), (0.006, 0.008))),
+    ("moment, midspans", ((0.000, 0.000), (0.000, 0.003), (0.001, 0.002))),
+    ("moment, link slab (start, middle, end)", ((0.001, 0.003), (0.003, 0.013), (0.006, 0.021))),
+    ("moment, beside the interior supports", ((0.006, 0.015), (0.012, 0.042), (0.022, 0.085))),
+)
 
 
 def _num(v: Any, digits: int = 3) -> str:
@@ -296,6 +323,75 @@ def _map_lines(result: Any) -> list[str]:
     return out
 
 
+def _damping_lines(result: Any) -> list[str]:
+    """Render the modal damping ratios under two anchorings and the measured sensitivity.
+
+    Only for a study that reports moments: the higher modes, which the Rayleigh anchoring
+    damps differently, weigh more in a bending moment than in a deflection.
+    """
+    cfg = result.config
+    if "moment" not in cfg.responses:
+        return []
+    bridge = build_model(cfg.base_env().get("bridge")).bridge
+    damping = bridge.config.damping
+    n = min(8, len(bridge.natural_frequencies()))
+    freqs, zeta = bridge.natural_frequencies(n), bridge.damping_ratios(n)
+    out = ["## Damping and the moments' impact factors", ""]
+    if damping.ratio is None or damping.ratio == 0.0:
+        what = "no damping" if damping.ratio == 0.0 else "Rayleigh damping given by coefficients"
+        out += [f"The deck has {what}; its modal damping ratios:", ""]
+        out += ["| mode | f (Hz) | ζ |", "|---|---|---|"]
+        out += [
+            f"| {i + 1} | {f:.2f} | {z:.4f} |"
+            for i, (f, z) in enumerate(zip(freqs, zeta, strict=True))
+        ]
+    else:
+        own = list(damping.modes)
+        alt = [1, 3] if own != [1, 3] else [1, 2]
+        other = dataclasses.replace(
+            bridge.config, damping=DampingConfig(ratio=damping.ratio, modes=tuple(alt))
+        )
+        zeta_alt = build_bridge(other).damping_ratios(n)
+        out += [
+            f"The deck's Rayleigh damping, C = a M + b K, is matched to {damping.ratio:.1%} on "
+            f"modes {own[0]} and {own[1]}; its stiffness part damps the higher modes more. "
+            "A bending moment takes more of the higher modes than a deflection does (a mode's "
+            "curvature grows as the square of its wavenumber), so the moments' 1+IM depends "
+            f"more on this choice. The modal damping ratios of this bridge, and with the same "
+            f"ratio matched on modes {alt[0]} and {alt[1]} instead:",
+            "",
+            f"| mode | f (Hz) | ζ, modes {own} (this study) | ζ, modes {alt} |",
+            "|---|---|---|---|",
+            *(
+                f"| {i + 1} | {f:.2f} | {z:.4f} | {za:.4f} |"
+                for i, (f, z, za) in enumerate(zip(freqs, zeta, zeta_alt, strict=True))
+            ),
+        ]
+    out += [
+        "",
+        "Measured on the paper's bridge (`paper-table3`: two 22.35 m spans and a link slab, "
+        "the FOTON truck, 10 m/s, 100 profiles; ζ = 12.1 % at 39.4 Hz with the default "
+        "anchoring on modes 1 and 2, 5.1 % with modes 1 and 3): the change of 1+IM from "
+        "anchoring on modes 1 and 3, the largest over each group of sections, mean (p95):",
+        "",
+        "| sections | " + " | ".join(f"S_r = {g:g}e-6 m³" for g in (128, 512, 2048)) + " |",
+        "|---|---|---|---|",
+        *(
+            f"| {what} | " + " | ".join(f"{m:+.3f} ({p:+.3f})" for m, p in cells) + " |"
+            for what, cells in DAMPING_SENSITIVITY
+        ),
+        "",
+        "The same crossings (seeds) under both anchorings: the 95 % interval of a change of "
+        "the mean is at most ±0.007 (paired differences). The moments beside the interior "
+        "supports move most; the midspans' moments and every deflection hardly move. "
+        f"Command: `{DAMPING_SENSITIVITY_COMMAND}`; for this bridge, run the study's TOML "
+        "through `examples/own_bridge.py --study FILE.toml --compare-damping 1 3` "
+        "(docs/engineering.md, *Damping*).",
+        "",
+    ]
+    return out
+
+
 def write_report(result: Any, out: Path) -> Path:
     """Write ``report.md`` (config, summaries, confidence, design codes, figures) into ``out``.
 
@@ -336,18 +432,24 @@ def write_report(result: Any, out: Path) -> Path:
         "(P(1+IM > each code value)), `study.json` (config and hash).",
         "",
     ]
-    if first.primary:
+    if first.primary and cfg.paper_reference:
         lines += [
             "## 1+IM at the primary monitored point (midspan of span 1) beside the paper's Table 3",
         ]
+    elif first.primary:
+        lines += ["## 1+IM at the primary monitored point (midspan of span 1)"]
     else:
         lines += [f"## {_pair_label(first)}"]
     lines += [
         "",
         markdown_table(main, paper=cfg.paper_reference, extra=("median", "p95", "lift-off")),
         "",
-        "std uses ddof = 1. The paper's columns are filled where it has the same S_r at "
-        "10 m/s (its Table 3).",
+        "std uses ddof = 1."
+        + (
+            " The paper's columns are filled where it has the same S_r at 10 m/s (its Table 3)."
+            if cfg.paper_reference
+            else ""
+        ),
         "",
     ]
     fits = []
@@ -364,6 +466,7 @@ def write_report(result: Any, out: Path) -> Path:
     lines += _map_lines(result)
     lines += _confidence_lines(result)
     lines += _codes_lines(result)
+    lines += _damping_lines(result)
     lines += ["## Figures", ""]
     captions = {
         "fig5": "Road profiles at the paper's site road, S_r = 256e-6 m³ (paper Fig. 5)",
