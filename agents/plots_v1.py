@@ -1,4 +1,5 @@
-"""The v1 suite's figure: DAF against travel time per row (a Pareto view)."""
+"""The v1 suite's figures: DAF against travel time per row (a Pareto view) and the training
+runs' learning curves."""
 
 from __future__ import annotations
 
@@ -6,7 +7,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["plot_pareto_v1"]
+import numpy as np
+
+__all__ = ["learning_curves", "plot_learning_curves_v1", "plot_pareto_v1"]
 
 
 def plot_pareto_v1(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
@@ -46,6 +49,83 @@ def plot_pareto_v1(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
         ax.set_ylabel("mean DAF (midspan, span 1)")
         ax.set_title(task)
         ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def learning_curves(
+    records: Sequence[Mapping[str, Any]],
+) -> dict[tuple[str, str, str], tuple[np.ndarray, np.ndarray]]:
+    """The validation learning curves of training records, grouped by run kind.
+
+    Parameters
+    ----------
+    records : sequence of mapping
+        ``scripts/train_v1.py`` run records (their ``task``, ``algo``, ``observation`` and
+        ``learning_curve``: points of ``env_steps`` and ``score_mean``).
+
+    Returns
+    -------
+    dict
+        ``{(task, algo, observation): (steps, scores)}``: ``steps`` (P,) the env steps of the
+        first run's evaluation points, ``scores`` (S, P) each seed's mean validation score
+        interpolated linearly onto them (seeds in the order given).
+    """
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["task"], r["algo"], r["observation"]), []).append(r)
+    out = {}
+    for key, runs in groups.items():
+        steps = np.array([p["env_steps"] for p in runs[0]["learning_curve"]], dtype=float)
+        scores = np.array(
+            [
+                np.interp(
+                    steps,
+                    [p["env_steps"] for p in run["learning_curve"]],
+                    [p["score_mean"] for p in run["learning_curve"]],
+                )
+                for run in runs
+            ]
+        )
+        out[key] = (steps, scores)
+    return out
+
+
+def plot_learning_curves_v1(path: str | Path, records: Sequence[Mapping[str, Any]]) -> None:
+    """Validation score against env steps of every training run, one panel per task.
+
+    Each (algorithm, observation) is drawn as its median over seeds with the band between the
+    lowest and highest seed (:func:`learning_curves`); the score is 0 at the best single
+    constant speed and 1 at the oracle (agents.scores). The y axis is symmetric-logarithmic
+    beyond |score| = 1, since untrained policies score far below 0. Written to ``path`` (PNG).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curves = learning_curves(records)
+    tasks = list(dict.fromkeys(task for task, _, _ in curves))
+    fig, axes = plt.subplots(1, max(1, len(tasks)), figsize=(5.5 * max(1, len(tasks)), 4.2))
+    axes = axes if hasattr(axes, "__len__") else [axes]
+    for ax, task in zip(axes, tasks, strict=False):
+        for (t, algo, obs), (steps, scores) in curves.items():
+            if t != task:
+                continue
+            label = f"{algo} ({obs}, {scores.shape[0]} seeds)"
+            line = ax.plot(steps, np.median(scores, axis=0), label=label)[0]
+            ax.fill_between(
+                steps, scores.min(axis=0), scores.max(axis=0), color=line.get_color(), alpha=0.2
+            )
+        ax.axhline(0.0, color="black", lw=0.8, ls="--")
+        ax.axhline(1.0, color="black", lw=0.8, ls=":")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("validation score (0 constant speed, 1 oracle)")
+        ax.set_title(task)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

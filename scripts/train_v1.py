@@ -52,7 +52,7 @@ from vbi_env.envs.sb3 import make_sb3_vec_env
 #: torch threads of the runs (``--threads``)
 THREADS = [1]
 #: env steps per run, per algorithm (the v1 table's stated budgets)
-BUDGETS: dict[str, int] = {"ppo": 200_000, "sac": 100_000}
+BUDGETS: dict[str, int] = {"ppo": 100_000, "sac": 50_000}
 #: validation evaluations per run
 EVALUATIONS = 10
 #: sub-envs of the training vector env, per algorithm (64: the batched env's cost per env step

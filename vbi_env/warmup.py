@@ -3,6 +3,7 @@
     python -m vbi_env.warmup                      # the default trucks (2 variants)
     python -m vbi_env.warmup --all                # every library vehicle
     python -m vbi_env.warmup --vehicle two-axle-truck
+    python -m vbi_env.warmup --jobs 2             # two variants compiling side by side
 
 Prints each (lanes, axles) variant and the seconds its first call took: seconds when it
 compiled, well under one when numba's cache already held it (:mod:`vbi_env.core.warmup`).
@@ -30,11 +31,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         "default trucks, " + ", ".join(DEFAULT_VEHICLES) + ")",
     )
     parser.add_argument("--all", action="store_true", help="the variants of every library vehicle")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="processes compiling variants side by side (default 1; scripts/run.sh uses the "
+        "number of CPUs)",
+    )
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs {args.jobs} is not allowed: must be >= 1")
     # each variant's line as it is ready (and the kernel's compile notice) on stderr
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     start = time.perf_counter()
-    done = warm_up(list(presets.VEHICLE_PRESETS) if args.all else args.vehicle)
+    done = warm_up(list(presets.VEHICLE_PRESETS) if args.all else args.vehicle, jobs=args.jobs)
     print(f"{len(done)} kernel variant(s) ready in {time.perf_counter() - start:.1f} s")
     return 0
 

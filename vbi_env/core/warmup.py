@@ -13,8 +13,10 @@ env step, a study and the test suite load them instead of compiling them.
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import time
 from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 from vbi_env import presets
@@ -79,7 +81,23 @@ def kernel_variants(vehicles: Iterable[str] | None = None) -> list[KernelVariant
     ]
 
 
-def warm_up(vehicles: Iterable[str] | None = None) -> list[tuple[KernelVariant, float]]:
+def _compile(variant: KernelVariant) -> float:
+    """Run one short crossing batch of ``variant`` on the compiled backend; return its seconds."""
+    start = time.perf_counter()
+    simulate(
+        vehicle=variant.vehicle,
+        road="A",
+        speed=20.0,
+        seeds=range(_BATCH_OF_LANES[variant.lanes]),
+        record=(),
+        backend="numba",
+    )
+    return time.perf_counter() - start
+
+
+def warm_up(
+    vehicles: Iterable[str] | None = None, jobs: int = 1
+) -> list[tuple[KernelVariant, float]]:
     """Compile (or load) every kernel variant of ``vehicles`` now.
 
     Runs, for each variant, one short crossing batch of the default bridge on the compiled
@@ -89,33 +107,45 @@ def warm_up(vehicles: Iterable[str] | None = None) -> list[tuple[KernelVariant, 
     ----------
     vehicles : iterable of str, optional
         Vehicle preset names (default: :data:`DEFAULT_VEHICLES`).
+    jobs : int
+        Processes compiling variants side by side (>= 1). With more than one, each variant
+        compiles in a worker process and writes numba's cache; this process then loads every
+        variant once more, which recompiles any whose cache entry a concurrent writer lost
+        (numba updates a function's cache index by read-modify-write).
 
     Returns
     -------
     list of (KernelVariant, float)
         Each variant and the seconds its first call took (compilation, or loading from the
-        cache).
+        cache; in a worker process where ``jobs > 1``).
     """
+    if int(jobs) != jobs or jobs < 1:
+        raise ValueError(f"jobs = {jobs!r} is not allowed: must be an integer >= 1")
     if not kernels.AVAILABLE:
         log.info("numba is not installed: nothing to compile")
         return []
+    variants = kernel_variants(vehicles)
+    if jobs > 1 and len(variants) > 1:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(int(jobs), len(variants)), mp_context=context) as pool:
+            seconds = list(pool.map(_compile, variants))
+        for variant, took in zip(variants, seconds, strict=True):
+            _log_ready(variant, took)
+        for variant in variants:  # loads from the cache (recompiles a variant lost in a race)
+            _compile(variant)
+        return list(zip(variants, seconds, strict=True))
     done = []
-    for variant in kernel_variants(vehicles):
-        start = time.perf_counter()
-        simulate(
-            vehicle=variant.vehicle,
-            road="A",
-            speed=20.0,
-            seeds=range(_BATCH_OF_LANES[variant.lanes]),
-            record=(),
-            backend="numba",
-        )
-        seconds = time.perf_counter() - start
-        log.info(
-            "kernel for %d lane(s) x %d axle(s) ready in %.1f s",
-            variant.lanes,
-            variant.n_axles,
-            seconds,
-        )
-        done.append((variant, seconds))
+    for variant in variants:
+        took = _compile(variant)
+        _log_ready(variant, took)
+        done.append((variant, took))
     return done
+
+
+def _log_ready(variant: KernelVariant, seconds: float) -> None:
+    log.info(
+        "kernel for %d lane(s) x %d axle(s) ready in %.1f s",
+        variant.lanes,
+        variant.n_axles,
+        seconds,
+    )
