@@ -21,8 +21,16 @@ SPRUNG = "yang-yau-sprung-mass"
 S1, S2 = 3.8, 1.35
 
 
+def platoon(vehicles, headway=None):
+    """The platoon table (docs/model.md §10)."""
+    table = {"vehicles": vehicles}
+    if headway is not None:
+        table["headway"] = headway
+    return table
+
+
 def test_headway_arithmetic_matches_a_hand_written_layout():
-    cfg = coerce_platoon([DUMPER, SPRUNG, DUMPER], [5.0, 7.5])
+    cfg = coerce_platoon(platoon([DUMPER, SPRUNG, DUMPER], [5.0, 7.5]))
     assert isinstance(cfg, PlatoonConfig)
     # rear axle of each vehicle to the next front axle: the headways join the spacings
     assert cfg.axle_spacing == (S1, S2, 5.0, 7.5, S1, S2)
@@ -39,7 +47,7 @@ def test_headway_arithmetic_matches_a_hand_written_layout():
 
 
 def test_platoon_frequencies_are_those_of_its_members():
-    v = build_vehicle(coerce_platoon([DUMPER, SPRUNG], 10.0))
+    v = build_vehicle(coerce_platoon(platoon([DUMPER, SPRUNG], 10.0)))
     own = np.sort(
         np.concatenate([build_vehicle(n).natural_frequencies() for n in (DUMPER, SPRUNG)])
     )
@@ -47,7 +55,7 @@ def test_platoon_frequencies_are_those_of_its_members():
 
 
 def test_each_vehicle_of_a_platoon_has_its_own_load_transfer():
-    v = build_vehicle(coerce_platoon([DUMPER, DUMPER, SPRUNG], [6.0, 9.0]))
+    v = build_vehicle(coerce_platoon(platoon([DUMPER, DUMPER, SPRUNG], [6.0, 9.0])))
     a = np.array([-2.0, 0.5])
     one = build_vehicle(DUMPER).load_transfer(a)
     np.testing.assert_array_equal(v.load_transfer(a), np.concatenate([one, one, 0 * a[:, None]], 1))
@@ -57,8 +65,8 @@ def test_each_vehicle_of_a_platoon_has_its_own_load_transfer():
 
 
 def test_a_list_of_one_vehicle_is_that_vehicle_bit_for_bit():
-    assert coerce_platoon([DUMPER]) == VehicleConfig.coerce(DUMPER)
-    a = vbi_env.simulate(vehicle=[DUMPER], headway=[], road="C", seeds=[3], **NUMPY)
+    assert coerce_platoon(platoon([DUMPER])) == VehicleConfig.coerce(DUMPER)
+    a = vbi_env.simulate(vehicle=platoon([DUMPER], []), road="C", seeds=[3], **NUMPY)
     b = vbi_env.simulate(vehicle=DUMPER, road="C", seeds=[3], **NUMPY)
     np.testing.assert_array_equal(a.daf_all, b.daf_all)
     np.testing.assert_array_equal(a.deflection, b.deflection)
@@ -79,8 +87,8 @@ def _moving_force(vehicle, **kw):
 
 def test_moving_forces_of_a_platoon_are_the_superposition_of_each_vehicle_alone():
     members, gaps = [DUMPER, SPRUNG, DUMPER], [6.0, 9.0]
-    together = _moving_force(members, headway=gaps)
-    offsets = build_vehicle(coerce_platoon(members, gaps)).axle_offsets
+    together = _moving_force(platoon(members, gaps))
+    offsets = build_vehicle(platoon(members, gaps)).axle_offsets
     first = [0, 3, 4]  # the front axle of each vehicle
     n = len(together.time)
     total_d = np.zeros_like(together.deflection)
@@ -105,7 +113,7 @@ def test_vehicles_far_apart_reproduce_each_vehicle_alone():
     # has decayed (Rayleigh 2.7 %, f1 = 4.4 Hz: by e^-20) before the second arrives
     gap = 300.0
     kw = {"road": "C", "seeds": [0, 1, 2], "speed": 10.0, **NUMPY}
-    both = vbi_env.simulate(vehicle=[DUMPER, DUMPER], headway=gap, **kw)
+    both = vbi_env.simulate(vehicle=platoon([DUMPER, DUMPER], gap), **kw)
     first = vbi_env.simulate(vehicle=DUMPER, **kw)
     second = vbi_env.simulate(vehicle=DUMPER, approach_length=S1 + S2 + gap, **kw)
     # R_S and R_D: the larger of the two passages (R_S is sampled at the steps, where each
@@ -128,44 +136,41 @@ def test_vehicles_far_apart_reproduce_each_vehicle_alone():
 
 
 @pytest.mark.parametrize(
-    ("vehicle", "headway", "names"),
+    ("vehicle", "names"),
     [
-        ([DUMPER, DUMPER], 0.0, "headway = 0.0"),
-        ([DUMPER, DUMPER], -3.0, "headway = -3.0"),
-        ([DUMPER, DUMPER], HEADWAY.low / 2, f"headway = {HEADWAY.low / 2!r}"),
-        ([DUMPER, DUMPER, DUMPER], [5.0, 1.0], "headway[1] = 1.0"),
-        ([DUMPER, DUMPER, DUMPER], [5.0], "headway = [5.0]"),
-        ([DUMPER, DUMPER], None, "headway = None"),
-        ([DUMPER, "foton-dumpr"], 5.0, "vehicle[1]"),
-        ([], None, "vehicle = []"),
-        ([DUMPER, "foton-dumper-rigid"], 5.0, "vehicle[1] = 'foton-dumper-rigid'"),
-        (DUMPER, 5.0, "headway = 5.0"),
+        (platoon([DUMPER, DUMPER], 0.0), "vehicle.headway = 0.0"),
+        (platoon([DUMPER, DUMPER], -3.0), "vehicle.headway = -3.0"),
+        (platoon([DUMPER, DUMPER], HEADWAY.low / 2), f"vehicle.headway = {HEADWAY.low / 2!r}"),
+        (platoon([DUMPER] * 3, [5.0, 1.0]), "vehicle.headway[1] = 1.0"),
+        (platoon([DUMPER] * 3, [5.0]), "vehicle.headway = [5.0]"),
+        (platoon([DUMPER, DUMPER]), "vehicle.headway = None"),
+        (platoon([DUMPER], 5.0), "vehicle.headway = 5.0"),
+        (platoon([DUMPER, "foton-dumpr"], 5.0), "vehicle.vehicles[1]"),
+        (platoon([]), "vehicle.vehicles = []"),
+        (platoon([DUMPER, "foton-dumper-rigid"], 5.0), "vehicles[1] = 'foton-dumper-rigid'"),
+        ({"vehicles": [DUMPER, DUMPER], "headway": 5.0, "gap": 1}, "gap"),
+        ([DUMPER, DUMPER], "vehicle = ['foton-dumper', 'foton-dumper']"),
     ],
 )
-def test_bad_platoons_are_refused_before_anything_runs(vehicle, headway, names):
+def test_bad_platoons_are_refused_before_anything_runs(vehicle, names):
     calls = []
-    with pytest.raises(ConfigError, match="is not allowed") as err:
-        vbi_env.simulate(vehicle=vehicle, headway=headway, progress=lambda *a: calls.append(a))
+    with pytest.raises(ConfigError) as err:
+        vbi_env.simulate(vehicle=vehicle, progress=lambda *a: calls.append(a))
     assert names in str(err.value)
     assert calls == []  # refused before the first step
 
 
-def test_a_list_without_headways_is_refused_by_the_single_vehicle_builder():
-    with pytest.raises(ConfigError, match="needs its headways"):
-        build_vehicle([DUMPER, DUMPER])
-
-
 def test_engines_of_a_platoon_must_share_one_frequency():
     eng = lambda f: {"preset": DUMPER, "engine": {"amplitude": 1e3, "frequency": f}}  # noqa: E731
-    cfg = coerce_platoon([eng(3.0), DUMPER, eng(3.0)], 5.0)
+    cfg = coerce_platoon(platoon([eng(3.0), DUMPER, eng(3.0)], 5.0))
     assert cfg.engine.frequency == 3.0
     assert cfg.engine.amplitude == (1e3,) * 3 + (0.0,) * 3 + (1e3,) * 3
-    with pytest.raises(ConfigError, match=r"vehicle\[...\]\.engine\.frequency"):
-        coerce_platoon([eng(3.0), eng(4.0)], 5.0)
+    with pytest.raises(ConfigError, match=r"vehicles\[...\]\.engine\.frequency"):
+        coerce_platoon(platoon([eng(3.0), eng(4.0)], 5.0))
 
 
 def test_vehicle_class_accepts_the_platoon_config():
-    cfg = coerce_platoon([DUMPER, DUMPER], 8.0)
+    cfg = coerce_platoon(platoon([DUMPER, DUMPER], 8.0))
     v = Vehicle(cfg)
     assert v.n_axles == 6 and v.config is cfg
     assert v.wheelbase == build_vehicle(DUMPER).wheelbase

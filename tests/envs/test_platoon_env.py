@@ -1,4 +1,4 @@
-"""``vbi/Crossing-v0`` with several vehicles (a platoon): the ``headway`` key, docs/model.md §10."""
+"""``vbi/Crossing-v0`` with several vehicles: a platoon table as ``vehicle``, docs/model.md §10."""
 
 from __future__ import annotations
 
@@ -11,14 +11,15 @@ from vbi_env.config import ConfigError
 from vbi_env.config.platoon import PlatoonConfig
 from vbi_env.envs.config import CrossingConfig
 
-PLATOON = {"vehicle": ["foton-dumper", "foton-dumper"], "headway": [10.0]}
+PLATOON = {"vehicle": {"vehicles": ["foton-dumper", "foton-dumper"], "headway": [10.0]}}
 NUMPY = {"backend": "numpy", "road": "C"}  # numpy: no new 6-axle numba kernel variant
 
 
 def test_defaults_leave_v0_unchanged():
-    defaults = CrossingConfig.default_config()
-    assert defaults["headway"] is None
-    assert CrossingConfig.from_kwargs().vehicle == CrossingConfig.from_kwargs(headway=None).vehicle
+    assert CrossingConfig.default_config()["vehicle"] == "foton-dumper"
+    # a platoon of one truck is that truck
+    one = CrossingConfig.from_kwargs(vehicle={"vehicles": ["foton-dumper"]})
+    assert one == CrossingConfig.from_kwargs()
 
 
 def test_platoon_episode_equals_simulate():
@@ -39,18 +40,25 @@ def test_platoon_episode_equals_simulate():
     env.close()
 
 
+def _platoon(vehicles, headway=None):
+    table = {"vehicles": vehicles}
+    if headway is not None:
+        table["headway"] = headway
+    return {"vehicle": table}
+
+
 @pytest.mark.parametrize(
     ("kwargs", "names"),
     [
-        ({"vehicle": ["foton-dumper"] * 2}, "vbi/Crossing-v0.headway = None"),
-        ({"headway": 5.0}, "vbi/Crossing-v0.headway = 5.0"),
-        ({**PLATOON, "headway": [0.0]}, "vbi/Crossing-v0.headway[0] = 0.0"),
-        ({**PLATOON, "headway": [5.0, 5.0]}, "vbi/Crossing-v0.headway = [5.0, 5.0]"),
-        ({"vehicle": ["foton-dumper", "no-such-truck"], "headway": 5.0}, "no-such-truck"),
-        ({"vehicle": [], "headway": None}, "vbi/Crossing-v0.vehicle = []"),
+        (_platoon(["foton-dumper"] * 2), "vehicle.headway = None"),
+        (_platoon(["foton-dumper"], 5.0), "vehicle.headway = 5.0"),
+        (_platoon(["foton-dumper"] * 2, [0.0]), "vehicle.headway[0] = 0.0"),
+        (_platoon(["foton-dumper"] * 2, [5.0, 5.0]), "vehicle.headway = [5.0, 5.0]"),
+        (_platoon(["foton-dumper", "no-such-truck"], 5.0), "vehicle.vehicles[1]"),
+        (_platoon([]), "vehicle.vehicles = []"),
         (
-            {"vehicle": ["foton-dumper", "two-axle-truck"], "headway": 5.0},
-            "vehicle[1] = 'two-axle-truck'",
+            _platoon(["foton-dumper", "two-axle-truck"], 5.0),
+            "vehicle.vehicles[1] = 'two-axle-truck'",
         ),
     ],
 )

@@ -1,13 +1,15 @@
 """Several vehicles on the deck, one behind the other: a platoon (docs/model.md §10).
 
-``vehicle`` may be a list of vehicles (preset names, tables or configs of independent-axle
-vehicles) with ``headway``: the n - 1 gaps (m) from the rear axle of each vehicle to the front
-axle of the next, all in the same lane at the same speed. Independent two-mass axles couple
-only through the deck, so a platoon is one vehicle whose axle list is the members' axle lists
-end to end, the axle spacings joined by the headways (:attr:`PlatoonConfig.combined`); the
-front axle of the platoon is its first vehicle's front axle. Each axle keeps the index of its
-vehicle (:attr:`PlatoonConfig.axle_vehicle`), so every per-axle quantity (static load, tyre
-force, smallest tyre force) stays attributable to its truck.
+A platoon is a vehicle table ``{"vehicles": [...], "headway": [...]}``: ``vehicles`` the
+independent-axle vehicles front to rear (preset names, tables or configs, the vehicle library
+included), ``headway`` the n - 1 gaps (m) from the rear axle of each to the front axle of the
+next (one number: every gap), all in one lane at one speed. It goes wherever a vehicle goes
+(``vbi_env.simulate(vehicle=...)``, the ``vehicle`` key of ``vbi/Crossing-v0``, a study's
+``[env.vehicle]``). Independent two-mass axles couple only through the deck, so a platoon is
+one vehicle whose axle list is the members' axle lists end to end, the axle spacings joined by
+the headways (:attr:`PlatoonConfig.combined`); its front axle is its first vehicle's front
+axle. Each axle keeps the index of its vehicle (:attr:`PlatoonConfig.axle_vehicle`), so every
+per-axle quantity (static load, tyre force, smallest tyre force) stays attributable.
 
 A rigid-body vehicle (docs/model.md §6) is refused in a platoon: its body couples its axles
 through a mass matrix and pitch, and the members' bodies would need block-diagonal DOFs that
@@ -17,91 +19,174 @@ the core's rigid-body vehicle does not assemble.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from vbi_env.config.ranges import MAX_AXLES, Range
-from vbi_env.config.rigid_vehicle import RigidVehicleConfig, coerce_vehicle, is_rigid
-from vbi_env.config.vehicle import PlatoonConfig, VehicleConfig
-from vbi_env.errors import check_real, check_sequence, fail
+from vbi_env.config.vehicle import EngineConfig, VehicleConfig, is_rigid
+from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
-__all__ = ["HEADWAY", "PlatoonConfig", "coerce_platoon", "is_vehicle_list"]  # PlatoonConfig:
-# declared in vbi_env.config.vehicle (beside VehicleConfig, which coerce_vehicle passes through)
+__all__ = ["HEADWAY", "PLATOON_KEYS", "PlatoonConfig", "coerce_platoon", "is_platoon"]
 
 #: Accepted headway (rear axle of a vehicle to the front axle of the next, m). The lower end is
 #: two trucks bumper to bumper: a rear overhang of about 1.2 m behind the last axle and a front
 #: overhang of about 1.3 m ahead of the first axle (a 6x4 dumper; an assumption); a shorter
 #: gap would overlap the bodies. The upper end keeps a platoon on a road table of sane size.
 HEADWAY = Range(2.5, 1e3, "m")
+#: Keys of a platoon table.
+PLATOON_KEYS = ("vehicles", "headway")
 
 
-def is_vehicle_list(value: Any) -> bool:
-    """Tell whether a ``vehicle`` setting is a list of vehicles (a platoon) rather than one."""
-    return isinstance(value, list | tuple)
+def is_platoon(data: Any) -> bool:
+    """Tell whether a vehicle setting is a platoon (a table with ``vehicles``, or its config)."""
+    return isinstance(data, PlatoonConfig) or (isinstance(data, Mapping) and "vehicles" in data)
 
 
-def coerce_platoon(
-    vehicle: Any, headway: Any = None, path: str = "vehicle", headway_path: str = "headway"
-) -> VehicleConfig | RigidVehicleConfig | PlatoonConfig:
-    """Check a ``vehicle`` setting and its ``headway``: one vehicle, or a list (a platoon).
+@dataclass(frozen=True)
+class PlatoonConfig:
+    """Independent-axle vehicles one behind the other, ``headway`` (m) apart, same lane.
+
+    Built and checked by :func:`coerce_platoon` from a table ``{"vehicles": [...],
+    "headway": [...]}`` (``config_to_dict`` gives that table back). It offers the attributes of a
+    :class:`~vbi_env.config.VehicleConfig` (``axles``, ``axle_spacing``, ``engine``,
+    ``cg_height``, ``name``, ``n_axles``) for the combined vehicle, so the core runs it as one
+    vehicle, and knows which axles belong to which member.
+
+    Attributes
+    ----------
+    vehicles : tuple of VehicleConfig
+        The members, front to rear (two or more).
+    headway : tuple of float
+        Rear axle of vehicle k to the front axle of vehicle k + 1 (m), n - 1 of them.
+    """
+
+    vehicles: tuple[VehicleConfig, ...]
+    headway: tuple[float, ...]
+
+    @property
+    def n_vehicles(self) -> int:
+        """Number of vehicles."""
+        return len(self.vehicles)
+
+    @property
+    def combined(self) -> VehicleConfig:
+        """The platoon as one vehicle: the axles end to end, spacings joined by the headways."""
+        axles, spacing = [], []
+        for k, v in enumerate(self.vehicles):
+            if k:
+                spacing.append(self.headway[k - 1])
+            axles.extend(v.axles)
+            spacing.extend(v.axle_spacing)
+        return VehicleConfig(
+            name=self.name,
+            axles=tuple(axles),
+            axle_spacing=tuple(spacing),
+            engine=self.engine,
+            cg_height=self.vehicles[0].cg_height,
+        )
+
+    @property
+    def name(self) -> str:
+        """A label: the members' names joined by ``+``."""
+        return "+".join(v.name for v in self.vehicles)
+
+    @property
+    def axles(self) -> tuple:
+        """Every axle, front to rear."""
+        return tuple(a for v in self.vehicles for a in v.axles)
+
+    @property
+    def axle_spacing(self) -> tuple[float, ...]:
+        """Distances between consecutive axles (m), the headways included."""
+        return self.combined.axle_spacing
+
+    @property
+    def n_axles(self) -> int:
+        """Number of axles of the whole platoon."""
+        return sum(v.n_axles for v in self.vehicles)
+
+    @property
+    def cg_height(self) -> float:
+        """The first vehicle's centre-of-gravity height (m); each member keeps its own."""
+        return self.vehicles[0].cg_height
+
+    @property
+    def engine(self) -> EngineConfig:
+        """The members' engine excitations, axle by axle (one frequency, checked)."""
+        on = [v.engine.frequency for v in self.vehicles if any(a > 0 for a in v.engine.amplitude)]
+        return EngineConfig(
+            amplitude=tuple(a for v in self.vehicles for a in v.engine.amplitude),
+            frequency=on[0] if on else 0.0,
+            phase=tuple(p for v in self.vehicles for p in v.engine.phase),
+        )
+
+    @property
+    def axle_vehicle(self) -> tuple[int, ...]:
+        """Index of the vehicle (0 = the front one) of each axle, front to rear."""
+        return tuple(k for k, v in enumerate(self.vehicles) for _ in v.axles)
+
+    @property
+    def vehicle_offsets(self) -> tuple[float, ...]:
+        """Front axle of each vehicle, behind the platoon's front axle (m)."""
+        out, x = [0.0], 0.0
+        for k in range(1, self.n_vehicles):
+            x += sum(self.vehicles[k - 1].axle_spacing) + self.headway[k - 1]
+            out.append(x)
+        return tuple(out)
+
+
+def coerce_platoon(data: Any, path: str = "vehicle") -> VehicleConfig | PlatoonConfig:
+    """Check a platoon table ``{"vehicles": [...], "headway": [...]}``.
 
     Parameters
     ----------
-    vehicle : Any
-        One vehicle (preset name, table, config, None: the paper's truck) or a list of
-        independent-axle vehicles, front to rear.
-    headway : float, sequence of float or None
-        With a list of n vehicles: the n - 1 gaps (m), rear axle to the next front axle, in
-        :data:`HEADWAY`; one number is every gap. None (or an empty list) with one vehicle.
-    path, headway_path : str
-        Names of the two settings, for the messages.
+    data : Mapping or PlatoonConfig
+        ``vehicles``: independent-axle vehicles, front to rear (preset names, tables or
+        configs); ``headway``: with n vehicles the n - 1 gaps (m) from the rear axle of each to
+        the front axle of the next, in :data:`HEADWAY` (one number: every gap; omitted or
+        ``[]`` with one vehicle).
+    path : str
+        Name of the table, for the messages.
 
     Returns
     -------
-    VehicleConfig, RigidVehicleConfig or PlatoonConfig
-        One vehicle's config (a list of one vehicle is that vehicle), else the platoon.
+    VehicleConfig or PlatoonConfig
+        The platoon; a table of one vehicle is that vehicle's config.
 
     Raises
     ------
     ConfigError
-        An empty list, an unknown preset or bad table in it (named by its index), a rigid-body
-        vehicle in a list, more than :data:`~vbi_env.config.MAX_AXLES` axles in all, a headway
-        with one vehicle, the wrong number of headways, or a headway outside :data:`HEADWAY`
-        (one that overlaps two vehicles).
+        An unknown key, an empty list, an unknown preset or bad table in it (named by its
+        index), a rigid-body vehicle in it, more than :data:`~vbi_env.config.MAX_AXLES` axles
+        in all, the wrong number of headways, a headway outside :data:`HEADWAY` (one that
+        overlaps two vehicles), or engines of different frequencies.
     """
-    if isinstance(vehicle, PlatoonConfig):
-        return vehicle
-    if not is_vehicle_list(vehicle):
-        if headway is not None and not (is_vehicle_list(headway) and len(headway) == 0):
-            fail(
-                headway_path,
-                headway,
-                "must be None with one vehicle: give `vehicle` as a list of vehicles (a "
-                "platoon) to set the gaps between them",
-            )
-        return coerce_vehicle(vehicle, path)
-    items = check_sequence(path, vehicle, min_len=1)
+    if isinstance(data, PlatoonConfig):
+        return data
+    check_keys(data, PLATOON_KEYS, path)
+    items = check_sequence(f"{path}.vehicles", data["vehicles"], min_len=1)
     members = []
     for i, v in enumerate(items):
-        where = f"{path}[{i}]"
-        if isinstance(v, RigidVehicleConfig) or (v is not None and is_rigid(v, where)):
-            name = v if isinstance(v, str) else getattr(v, "name", "a table with a 'body' key")
+        where = f"{path}.vehicles[{i}]"
+        if is_platoon(v) or (v is not None and is_rigid(v, where)):
+            name = v if isinstance(v, str) else getattr(v, "name", "a table")
             fail(
                 where,
                 name,
-                "a rigid-body vehicle cannot run in a platoon (its body DOFs would need a "
-                "block-diagonal assembly the core does not make); use independent-axle "
-                "vehicles such as 'foton-dumper'",
+                "an independent-axle vehicle (e.g. 'foton-dumper'): a rigid-body vehicle "
+                "cannot run in a platoon (its body DOFs would need a block-diagonal assembly "
+                "the core does not make), nor can a platoon",
             )
         members.append(VehicleConfig.coerce(v, where))
     n = len(members)
-    gaps = _headways(headway, n, headway_path)
+    gaps = _headways(data.get("headway"), n, f"{path}.headway")
     total = sum(m.n_axles for m in members)
     if total > MAX_AXLES:
-        fail(path, f"[{n} vehicles, {total} axles]", f"at most {MAX_AXLES} axles in all")
+        fail(f"{path}.vehicles", f"[{n} vehicles, {total} axles]", f"at most {MAX_AXLES} axles")
     freqs = sorted({m.engine.frequency for m in members if any(a > 0 for a in m.engine.amplitude)})
     if len(freqs) > 1:
         fail(
-            f"{path}[...].engine.frequency",
+            f"{path}.vehicles[...].engine.frequency",
             freqs,
             "the vehicles of a platoon with engine excitation must share one frequency (Hz)",
         )
@@ -125,13 +210,14 @@ def _headways(headway: Any, n: int, path: str) -> tuple[float, ...]:
             )
         return gap
 
+    listed = isinstance(headway, list | tuple)
     if n == 1:
-        if headway is None or (is_vehicle_list(headway) and len(headway) == 0):
+        if headway is None or (listed and len(headway) == 0):
             return ()
-        fail(path, headway, "must be None or [] for a single vehicle (no gap to set)")
+        fail(path, headway, "must be omitted or [] for a single vehicle (no gap to set)")
     if headway is None:
         fail(path, headway, f"must give the {n - 1} gap(s) (m) between the {n} vehicles")
-    if isinstance(headway, str | bytes | Mapping) or not is_vehicle_list(headway):
+    if not listed:
         return (check(path, headway),) * (n - 1)
     if len(headway) != n - 1:
         fail(

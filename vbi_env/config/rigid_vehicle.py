@@ -23,8 +23,9 @@ from vbi_env.config.declare import (
     keys_of,
     param,
 )
+from vbi_env.config.platoon import PlatoonConfig, coerce_platoon, is_platoon
 from vbi_env.config.ranges import MAX_AXLES, RANGES
-from vbi_env.config.vehicle import PlatoonConfig, VehicleConfig, coerce_axles
+from vbi_env.config.vehicle import VehicleConfig, coerce_axles, is_rigid
 from vbi_env.errors import check_int, check_keys, check_sequence, fail
 
 __all__ = [
@@ -318,38 +319,25 @@ class RigidVehicleConfig:
         )
 
 
-def is_rigid(data: Any, path: str = "vehicle") -> bool:
-    """Tell whether a vehicle setting (config, preset name, dict) is a rigid-body vehicle.
-
-    It is one when it is a table with a ``body`` key, or a preset whose table has one.
-    """
-    if isinstance(data, RigidVehicleConfig):
-        return True
-    if isinstance(data, str):
-        data = presets.vehicle_preset(data, path)
-    if hasattr(data, "get") and "preset" in data and "body" not in data:
-        data = presets.vehicle_preset(data["preset"], f"{path}.preset")
-    return hasattr(data, "get") and "body" in data
-
-
 def coerce_vehicle(
     data: Any, path: str = "vehicle"
 ) -> VehicleConfig | RigidVehicleConfig | PlatoonConfig:
-    """Build a vehicle config of either kind.
+    """Build a vehicle config of any kind.
 
-    :class:`RigidVehicleConfig` for a table with a ``body`` key (or such a preset), else
-    :class:`~vbi_env.config.vehicle.VehicleConfig` (independent axles; ``None`` is the
-    paper's truck). A :class:`~vbi_env.config.vehicle.PlatoonConfig` is returned as it is; a
-    list of vehicles needs its headways (:func:`vbi_env.config.platoon.coerce_platoon`).
+    :class:`RigidVehicleConfig` for a table with a ``body`` key (or such a preset);
+    :class:`~vbi_env.config.platoon.PlatoonConfig` for a table with a ``vehicles`` key
+    (several vehicles one behind the other, docs/model.md §10; one vehicle in it is that
+    vehicle's config); else :class:`~vbi_env.config.vehicle.VehicleConfig` (independent axles;
+    ``None`` is the paper's truck).
     """
-    if isinstance(data, PlatoonConfig):
-        return data
+    if is_platoon(data):
+        return coerce_platoon(data, path)
     if isinstance(data, list | tuple):
         fail(
             path,
             data,
-            "a list of vehicles (a platoon) needs its headways: pass headway=[...] (m) beside "
-            "it (vbi_env.simulate, the vbi/Crossing-v0 key 'headway')",
+            "one vehicle (a preset name or a table); several vehicles are a table "
+            "{'vehicles': [...], 'headway': [...] (m)} (a platoon)",
         )
     if data is not None and is_rigid(data, path):
         return RigidVehicleConfig.coerce(data, path)

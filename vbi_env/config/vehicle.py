@@ -33,7 +33,7 @@ from vbi_env.config.declare import (
 from vbi_env.config.ranges import MAX_AXLES, RANGES
 from vbi_env.errors import check_keys, check_sequence, fail
 
-__all__ = ["AxleConfig", "EngineConfig", "PlatoonConfig", "VehicleConfig", "coerce_axles"]
+__all__ = ["AxleConfig", "EngineConfig", "VehicleConfig", "coerce_axles", "is_rigid"]
 
 
 @dataclass(frozen=True)
@@ -275,94 +275,17 @@ class VehicleConfig:
         )
 
 
-@dataclass(frozen=True)
-class PlatoonConfig:
-    """Independent-axle vehicles one behind the other, ``headway`` (m) apart, same lane.
+def is_rigid(data: Any, path: str = "vehicle") -> bool:
+    """Tell whether a vehicle setting (config, preset name, dict) is a rigid-body vehicle.
 
-    A platoon (docs/model.md §10), built and checked by
-    :func:`vbi_env.config.platoon.coerce_platoon`. It offers the attributes of a
-    :class:`~vbi_env.config.VehicleConfig` (``axles``, ``axle_spacing``, ``engine``,
-    ``cg_height``, ``name``, ``n_axles``) for the combined vehicle, so the core runs it as one
-    vehicle, and knows which axles belong to which member.
-
-    Attributes
-    ----------
-    vehicles : tuple of VehicleConfig
-        The members, front to rear (two or more).
-    headway : tuple of float
-        Rear axle of vehicle k to the front axle of vehicle k + 1 (m), n - 1 of them.
+    It is one when it is a table with a ``body`` key, or a preset whose table has one, or a
+    rigid-body vehicle config (:class:`~vbi_env.config.rigid_vehicle.RigidVehicleConfig`,
+    which has a ``body``).
     """
-
-    vehicles: tuple[VehicleConfig, ...]
-    headway: tuple[float, ...]
-
-    @property
-    def n_vehicles(self) -> int:
-        """Number of vehicles."""
-        return len(self.vehicles)
-
-    @property
-    def combined(self) -> VehicleConfig:
-        """The platoon as one vehicle: the axles end to end, spacings joined by the headways."""
-        axles, spacing = [], []
-        for k, v in enumerate(self.vehicles):
-            if k:
-                spacing.append(self.headway[k - 1])
-            axles.extend(v.axles)
-            spacing.extend(v.axle_spacing)
-        return VehicleConfig(
-            name=self.name,
-            axles=tuple(axles),
-            axle_spacing=tuple(spacing),
-            engine=self.engine,
-            cg_height=self.vehicles[0].cg_height,
-        )
-
-    @property
-    def name(self) -> str:
-        """A label: the members' names joined by ``+``."""
-        return "+".join(v.name for v in self.vehicles)
-
-    @property
-    def axles(self) -> tuple:
-        """Every axle, front to rear."""
-        return tuple(a for v in self.vehicles for a in v.axles)
-
-    @property
-    def axle_spacing(self) -> tuple[float, ...]:
-        """Distances between consecutive axles (m), the headways included."""
-        return self.combined.axle_spacing
-
-    @property
-    def n_axles(self) -> int:
-        """Number of axles of the whole platoon."""
-        return sum(v.n_axles for v in self.vehicles)
-
-    @property
-    def cg_height(self) -> float:
-        """The first vehicle's centre-of-gravity height (m); each member keeps its own."""
-        return self.vehicles[0].cg_height
-
-    @property
-    def engine(self) -> EngineConfig:
-        """The members' engine excitations, axle by axle (one frequency, checked)."""
-        on = [v.engine.frequency for v in self.vehicles if any(a > 0 for a in v.engine.amplitude)]
-        return EngineConfig(
-            amplitude=tuple(a for v in self.vehicles for a in v.engine.amplitude),
-            frequency=on[0] if on else 0.0,
-            phase=tuple(p for v in self.vehicles for p in v.engine.phase),
-        )
-
-    @property
-    def axle_vehicle(self) -> tuple[int, ...]:
-        """Index of the vehicle (0 = the front one) of each axle, front to rear."""
-        return tuple(k for k, v in enumerate(self.vehicles) for _ in v.axles)
-
-    @property
-    def vehicle_offsets(self) -> tuple[float, ...]:
-        """Front axle of each vehicle, behind the platoon's front axle (m)."""
-        out, x = [0.0], 0.0
-        for k in range(1, self.n_vehicles):
-            x += sum(self.vehicles[k - 1].axle_spacing) + self.headway[k - 1]
-            out.append(x)
-        return tuple(out)
+    if getattr(data, "body", None) is not None and not hasattr(data, "get"):
+        return True
+    if isinstance(data, str):
+        data = presets.vehicle_preset(data, path)
+    if hasattr(data, "get") and "preset" in data and "body" not in data:
+        data = presets.vehicle_preset(data["preset"], f"{path}.preset")
+    return hasattr(data, "get") and "body" in data

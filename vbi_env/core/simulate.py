@@ -34,12 +34,10 @@ from vbi_env.config import (
     check_keys,
     check_sequence,
 )
-from vbi_env.config.platoon import coerce_platoon
 from vbi_env.core.plan import build_model, check_monitors, plan_crossing
 from vbi_env.core.response import RECORDABLE, vehicle_accelerations
 from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
-from vbi_env.core.vehicle import RigidBodyVehicle, Vehicle
 
 __all__ = [
     "DEFAULT_BLAS_THREADS",
@@ -262,7 +260,6 @@ def simulate(
     road=None,
     speed: float = 10.0,
     *,
-    headway=None,
     seeds=None,
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
@@ -282,14 +279,12 @@ def simulate(
     bridge, vehicle, road
         Preset name, dict or config (defaults: the paper's bridge, truck and a smooth road);
         a built :class:`~vbi_env.core.Bridge`, :class:`~vbi_env.core.Vehicle` or
-        :class:`~vbi_env.core.RoadModel` too. ``vehicle`` may be a list of independent-axle
-        vehicles, front to rear, in one lane at one speed (a platoon, docs/model.md §10).
+        :class:`~vbi_env.core.RoadModel` too. ``vehicle`` may be a platoon, several
+        independent-axle vehicles in one lane at one speed: ``{"vehicles": [v1, v2, ...],
+        "headway": [h1, ...]}`` with the gaps h (m) from the rear axle of each vehicle to the
+        front axle of the next (docs/model.md §10, :mod:`vbi_env.config.platoon`).
     speed : float
         Constant speed (m/s).
-    headway : float or sequence of float, optional
-        With a list of n vehicles: the n - 1 gaps (m) from the rear axle of each to the front
-        axle of the next (one number: every gap), at least
-        :data:`vbi_env.config.platoon.HEADWAY` ``.low``; None with one vehicle.
     seeds : int or sequence of int, optional
         Each seed s draws its road from ``numpy.random.default_rng(s)`` (default:
         ``seeds=0``), one crossing per seed.
@@ -343,7 +338,6 @@ def simulate(
             vehicle,
             road,
             speed,
-            headway,
             seeds,
             profiles,
             approach_length,
@@ -365,7 +359,6 @@ def _simulate(
     vehicle,
     road,
     speed,
-    headway,
     seeds,
     profiles,
     approach_length,
@@ -392,13 +385,6 @@ def _simulate(
     chunk_steps = check_int("chunk_steps", chunk_steps, low=1, high=MAX_CHUNK_STEPS)
     if progress is not None and not callable(progress):
         raise ConfigError(f"progress = {progress!r} is not allowed: must be a callable or None")
-    if not isinstance(vehicle, Vehicle | RigidBodyVehicle):  # a built one is taken as it is
-        vehicle = coerce_platoon(vehicle, headway)
-    elif headway is not None:
-        raise ConfigError(
-            f"headway = {headway!r} is not allowed with a built vehicle: pass the list of "
-            "vehicles (configs, tables or preset names) with their headways"
-        )
     model = build_model(bridge, vehicle, solver, scen.monitor)
     check_monitors(model)
     road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))

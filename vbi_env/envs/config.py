@@ -41,7 +41,7 @@ from vbi_env.config.declare import (
     param,
     validate_declared,
 )
-from vbi_env.config.platoon import HEADWAY, PlatoonConfig, coerce_platoon, is_vehicle_list
+from vbi_env.config.platoon import PlatoonConfig, coerce_platoon, is_platoon
 from vbi_env.config.rigid_vehicle import is_rigid
 from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
@@ -81,18 +81,16 @@ def _table(cls: type):
     return lambda path, value: cls.coerce(value)
 
 
-def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | tuple[VehicleConfig, ...]:
-    """Check the ``vehicle`` key: an independent-axle vehicle, or a list of them (a platoon).
+def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | PlatoonConfig:
+    """Check the ``vehicle`` key: an independent-axle vehicle, or a platoon of them.
 
     The envs' observation layout and load transfer are those of independent axles; a
-    rigid-body vehicle is refused with a pointer to where it runs. A list is checked vehicle
-    by vehicle here and joined with ``headway`` by the cross-field rules.
+    rigid-body vehicle is refused with a pointer to where it runs. A platoon table
+    (``{"vehicles": [...], "headway": [...]}``, docs/model.md §10) is checked by
+    :func:`~vbi_env.config.platoon.coerce_platoon`.
     """
-    if isinstance(value, PlatoonConfig):
-        return value
-    if is_vehicle_list(value):
-        items = check_sequence(path, value, min_len=1)
-        return tuple(_independent_axle_vehicle(f"{path}[{i}]", v) for i, v in enumerate(items))
+    if is_platoon(value):
+        return coerce_platoon(value, "vehicle")
     if value is not None and not isinstance(value, VehicleConfig) and is_rigid(value):
         name = value if isinstance(value, str) else "a table with a 'body' key"
         fail(
@@ -101,18 +99,7 @@ def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | tuple[Ve
             "a rigid-body vehicle: vbi_env.simulate runs it; these env ids take "
             "independent-axle vehicles (e.g. 'foton-dumper')",
         )
-    return VehicleConfig.coerce(value, path if "[" in path else "vehicle")
-
-
-def _check_headway(path: str, value: Any) -> float | tuple[float, ...]:
-    """Check the ``headway`` key's form: a number or a list of numbers (m).
-
-    Its count and range are checked with the vehicles (:func:`coerce_platoon`).
-    """
-    if is_vehicle_list(value):
-        items = check_sequence(path, value)
-        return tuple(check_real(f"{path}[{i}]", v, unit="m") for i, v in enumerate(items))
-    return check_real(path, value, unit="m")
+    return VehicleConfig.coerce(value)
 
 
 def _check_speed_range(path: str, value: Any) -> tuple[float, float]:
@@ -147,19 +134,7 @@ class CrossingConfig:
         kind="rule",
         check=_independent_axle_vehicle,
         allowed="an independent-axle vehicle: a preset name, a table or a VehicleConfig; "
-        "Crossing-v0: a list of them too, with `headway` (a platoon)",
-        dataclass_default=False,
-    )
-    headway: tuple[float, ...] | None = param(
-        None,
-        doc="with a list of vehicles (a platoon, vbi/Crossing-v0 only): the gaps from the rear "
-        "axle of each to the front axle of the next, same lane and speed (one number: every gap)",
-        unit="m",
-        kind="rule",
-        check=_check_headway,
-        optional=True,
-        allowed=f"None with one vehicle; n - 1 gaps in [{HEADWAY.low:g}, {HEADWAY.high:g}] "
-        "for n vehicles",
+        "Crossing-v0: a platoon table {vehicles = [...], headway = [...] (m)} too",
         dataclass_default=False,
     )
     road: RoadConfig = param(
@@ -236,21 +211,16 @@ class CrossingConfig:
     def _check_rules(cls, path: str, out: dict[str, Any], data: Mapping[str, Any]) -> None:
         """Check the cross-field rules (``out``: the checked values, ``data``: as given).
 
-        ``decision_interval`` must be a whole number of steps of dt; a list of vehicles and
-        ``headway`` make one platoon (:func:`~vbi_env.config.platoon.coerce_platoon`).
+        ``decision_interval`` must be a whole number of steps of dt; the control tasks drive
+        one vehicle (no platoon).
         """
-        vehicle = coerce_platoon(
-            out["vehicle"], out["headway"], f"{path}.vehicle", f"{path}.headway"
-        )
-        if isinstance(vehicle, PlatoonConfig) and cls.controlled:
+        if cls.controlled and isinstance(out["vehicle"], PlatoonConfig):
             fail(
                 f"{path}.vehicle",
-                f"[{vehicle.name.replace('+', ', ')}]",
-                "one vehicle: several vehicles (a platoon) run in vbi/Crossing-v0 and "
-                "vbi_env.simulate (one acceleration command for several trucks is not modelled)",
+                {"vehicles": [v.name for v in out["vehicle"].vehicles]},
+                "one vehicle: a platoon runs in vbi/Crossing-v0 and vbi_env.simulate (one "
+                "acceleration command for several trucks is not modelled)",
             )
-        out["vehicle"] = vehicle
-        out["headway"] = vehicle.headway if isinstance(vehicle, PlatoonConfig) else None
         interval, dt = out["decision_interval"], out["solver"].dt
         steps = round(interval / dt)
         if steps < 1 or abs(steps * dt - interval) > 1e-9 * max(1.0, interval):
@@ -284,8 +254,6 @@ class CrossingConfig:
             value = getattr(self, f.name)
             if f.name == "solver":
                 out.update(config_to_dict(value))
-            elif f.name == "vehicle" and isinstance(value, PlatoonConfig):
-                out["vehicle"] = [config_to_dict(v) for v in value.vehicles]
             elif f.name == "road":
                 road = config_to_dict(value)
                 # a class letter and its G_d are one setting; keep the one RoadConfig accepts
