@@ -8,6 +8,7 @@ of deflection and bending moment at the sections an engineer checks.
     python examples/own_bridge.py --profiles 2 --level A --speed 10    # a quick look
     python examples/own_bridge.py --compare-damping 1 3 --profiles 100 --level C
     python examples/own_bridge.py --study paper-table3 --compare-damping 1 3 --level 512e-6
+    python examples/own_bridge.py --compare-vehicles --level C --speed 20 --profiles 100
 
 Steps (each a function below):
 
@@ -21,6 +22,8 @@ Steps (each a function below):
    TOML file (same hash).
 4. :func:`compare_damping`: the same study with the Rayleigh damping anchored on two other
    modes, the moment impact factors side by side.
+5. :func:`compare_vehicle_models`: the library's rigid-body truck itself (through
+   :func:`vbi_env.simulate`) against its independent-axle form, on the same roads.
 """
 
 from __future__ import annotations
@@ -32,12 +35,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 import vbi_env
 from vbi_env.core.constants import GRAVITY
 from vbi_env.presets import vehicle_preset
-from vbi_env.study import StudyConfig, load_config, preset, run_study
+from vbi_env.study import StudyConfig, load_config, parse_speed, preset, run_study
+from vbi_env.study.sections import standard_sections
 
 #: The cross-section of one traffic lane's strip of the deck, as drawn: two precast I-girders
 #: (their flanges and webs side by side, widths summed) under a 4.0 m wide, 0.20 m deck slab.
@@ -277,6 +282,78 @@ def compare_damping(config: StudyConfig, modes: Sequence[int]) -> pd.DataFrame:
     return both.drop(columns="level")
 
 
+def compare_vehicle_models(
+    profiles: int = PROFILES, level: Any = "C", speed: float = 20.0, link_slab: bool = False
+) -> pd.DataFrame:
+    """The library's rigid-body truck against its independent-axle form, on the same roads.
+
+    ``vbi/Crossing-v0`` (and so the study) takes independent-axle vehicles only;
+    :func:`vbi_env.simulate` runs rigid-body ones too. Both trucks cross the same road profiles
+    (seeds 0 .. profiles - 1) on the numpy backend; 1+IM of deflection and bending moment at
+    the bridge's standard sections.
+
+    Parameters
+    ----------
+    profiles : int
+        Road profiles (one crossing of each truck on each).
+    level : float or str
+        Roughness: G_d(n0) in m³ or an ISO 8608 class letter.
+    speed : float
+        Speed (m/s).
+    link_slab : bool
+        Link slabs instead of a continuous deck.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per response x section: mean and p95 of 1+IM with the independent axles
+        (``_independent``) and the rigid body (``_rigid``), the change of the mean
+        (rigid - independent) and the half-width of its 95 % interval from the paired
+        differences, 1.96 s / sqrt(n) (``mean_diff_ci``).
+    """
+    bridge = bridge_config(link_slab)
+    road = {"class": level} if isinstance(level, str) else {"gd": float(level)}
+    sections = standard_sections(vbi_env.build_bridge(bridge))
+    runs = {}
+    for label, vehicle in (("independent", independent_axle_truck()), ("rigid", LIBRARY_TRUCK)):
+        runs[label] = vbi_env.simulate(
+            bridge,
+            vehicle,
+            road,
+            speed,
+            seeds=range(profiles),
+            approach_length=10.0,
+            monitor=[sec.x for sec in sections],
+            record=(),
+            backend="numpy",
+        )
+    rows = []
+    for response, attr in (("deflection", "daf_all"), ("moment", "daf_moment")):
+        for k, sec in enumerate(sections):
+            if response not in sec.responses:
+                continue
+            a = getattr(runs["independent"], attr)[:, k]
+            b = getattr(runs["rigid"], attr)[:, k]
+            diff = b - a
+            rows.append(
+                {
+                    "response": response,
+                    "point": sec.name,
+                    "x": sec.x,
+                    "n": profiles,
+                    "mean_independent": a.mean(),
+                    "p95_independent": np.percentile(a, 95),
+                    "mean_rigid": b.mean(),
+                    "p95_rigid": np.percentile(b, 95),
+                    "mean_diff": diff.mean(),
+                    "mean_diff_ci": 1.96 * diff.std(ddof=1) / math.sqrt(profiles)
+                    if profiles > 1
+                    else math.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line of this example."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -291,6 +368,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar=("M1", "M2"),
         help="also run with the Rayleigh damping anchored on modes M1, M2; print both",
+    )
+    p.add_argument(
+        "--compare-vehicles",
+        action="store_true",
+        help="the library's rigid-body truck against its independent-axle form (vbi_env.simulate;"
+        " the first --level and --speed, default C and 20 m/s)",
     )
     p.add_argument(
         "--out",
@@ -324,7 +407,8 @@ def main(argv: Sequence[str] | None = None) -> Any:
     Returns
     -------
     StudyResult or pandas.DataFrame
-        The study's result, or the damping comparison with ``--compare-damping``.
+        The study's result, or the comparison table with ``--compare-damping`` or
+        ``--compare-vehicles``.
     """
     args = build_parser().parse_args(argv)
     changes: dict[str, Any] = {}
@@ -334,6 +418,21 @@ def main(argv: Sequence[str] | None = None) -> Any:
         changes["levels"] = _levels(args.level)
     if args.speed:
         changes["speeds"] = _levels(args.speed)
+    if args.compare_vehicles:
+        levels = _levels(args.level) or ["C"]
+        speed = parse_speed(args.speed[0], "--speed") if args.speed else 20.0
+        profiles = PROFILES if args.profiles is None else args.profiles
+        table = compare_vehicle_models(profiles, levels[0], speed, args.link_slab)
+        print(
+            f"1+IM of {LIBRARY_TRUCK}: independent axles against the rigid body, level "
+            f"{levels[0]}, {speed:g} m/s, {profiles} profiles:"
+        )
+        with pd.option_context("display.width", 160, "display.max_rows", 500):
+            print(table.round(4).to_string(index=False))
+        if args.out is not None:
+            Path(args.out).mkdir(parents=True, exist_ok=True)
+            table.to_csv(Path(args.out) / "vehicle_comparison.csv", index=False)
+        return table
     if args.study is None:
         config = study_config(link_slab=args.link_slab)
     elif args.study.endswith(".toml"):

@@ -166,6 +166,14 @@ def test_the_study_runs_from_the_toml_and_the_script(tmp_path):
     result = example.main([*SMALL, "--no-figures", "--out", str(tmp_path / "script")])
     np.testing.assert_allclose(result.summary["mean"], summary["mean"], rtol=1e-12)
 
+    # vbi_env.simulate crosses the same roads as the study: the independent-axle truck's 1+IM
+    # equal to rounding (1.4e-9 measured at 50 crossings; tolerance 1e-8)
+    vehicles = example.compare_vehicle_models(profiles=2, level="A", speed=10.0)
+    both = vehicles.merge(summary, on=["response", "point"])
+    assert len(both) == len(summary) == 10
+    np.testing.assert_allclose(both.mean_independent, both["mean"], rtol=0, atol=1e-8)
+    assert (both.mean_rigid != both.mean_independent).all()
+
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "## 1+IM at the primary monitored point (midspan of span 1)\n" in report
     rows = _table_rows(report, "## Damping and the moments' impact factors")
