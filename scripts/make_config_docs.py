@@ -38,6 +38,7 @@ from vbi_env.config import (
     VehicleConfig,
 )
 from vbi_env.config.declare import Row, declared, describe
+from vbi_env.config.payload import PayloadConfig
 from vbi_env.config.rigid_vehicle import (
     ActuatorConfig,
     BodyConfig,
@@ -45,7 +46,6 @@ from vbi_env.config.rigid_vehicle import (
     RigidVehicleConfig,
     TrailerConfig,
 )
-from vbi_env.envs.payload import PayloadConfig
 from vbi_env.envs.spec import ENV_SPECS
 from vbi_env.study.config import StudyConfig
 

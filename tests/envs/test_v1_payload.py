@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import vbi_env  # noqa: F401
+from vbi_env.config.payload import PAYLOADS, PayloadConfig, body_with_payload, vehicle_with_payload
 from vbi_env.config.rigid_vehicle import RigidVehicleConfig
 from vbi_env.core import GRAVITY, build_vehicle
-from vbi_env.envs.payload import PAYLOADS, PayloadConfig, body_with_payload, vehicle_with_payload
 from vbi_env.errors import ConfigError
 
 LADEN = RigidVehicleConfig.coerce("foton-dumper-rigid")
@@ -66,7 +66,7 @@ def test_full_payload_is_the_preset_and_the_empty_truck_is_the_stated_tare():
     b = LADEN.body
     assert (m, x, h) == pytest.approx((b.mass, b.cg_position, b.cg_height), rel=1e-12)
     assert inertia == pytest.approx(b.pitch_inertia, rel=1e-10)
-    # the numbers docs/envs.md and vbi_env/envs/payload.py state
+    # the numbers docs/envs.md and vbi_env/config/payload.py state
     assert empty.mass == pytest.approx(10000.0)
     assert empty.cg_position == pytest.approx(2.64, abs=5e-3)
     assert empty.cg_height == pytest.approx(0.98, abs=5e-3)

@@ -12,8 +12,9 @@ Modules: :mod:`~vbi_env.config.declare` (the declarations and the generic pass),
 :mod:`~vbi_env.config.ranges` (the shared ranges of physical quantities and model-size
 limits), :mod:`~vbi_env.config.bridge`, :mod:`~vbi_env.config.vehicle`,
 :mod:`~vbi_env.config.road`, :mod:`~vbi_env.config.solver` (solver and scenario),
-:mod:`~vbi_env.config.rigid_vehicle` (rigid-body vehicles and their actuators). The error and
-the primitive checks live in :mod:`vbi_env.errors`.
+:mod:`~vbi_env.config.rigid_vehicle` (rigid-body vehicles and their actuators),
+:mod:`~vbi_env.config.payload` (a rigid-body truck at a payload fraction). The error and the
+primitive checks live in :mod:`vbi_env.errors`.
 
 All quantities are SI: metres, kilograms, seconds, newtons, pascals, radians, hertz.
 """

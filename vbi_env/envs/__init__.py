@@ -17,8 +17,9 @@ scales), :mod:`~vbi_env.envs.actions` (action map and checks), :mod:`~vbi_env.en
 :mod:`~vbi_env.envs.sb3`, :mod:`~vbi_env.envs.render`, and one module per id with its task's
 hooks and env classes (:mod:`~vbi_env.envs.crossing`, :mod:`~vbi_env.envs.speed_control`,
 :mod:`~vbi_env.envs.braking`). The v1 ids: :mod:`~vbi_env.envs.config_v1` (keys),
-:mod:`~vbi_env.envs.payload` (the payload model), :mod:`~vbi_env.envs.lanes` (one simulator per
-payload level), :mod:`~vbi_env.envs.rigid_task` (the scheduler through the actuator),
+:mod:`~vbi_env.envs.lanes` (one simulator per payload level of
+:mod:`~vbi_env.config.payload`), :mod:`~vbi_env.envs.rigid_task` (the scheduler through the
+actuator),
 :mod:`~vbi_env.envs.observation_v1`, :mod:`~vbi_env.envs.rewards_v1`,
 :mod:`~vbi_env.envs.speed_control_v1` and :mod:`~vbi_env.envs.braking_v1`.
 

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from vbi_env import presets
 from vbi_env.config.declare import NO_UNIT, inherit, param
+from vbi_env.config.payload import PAYLOADS, PayloadConfig
 from vbi_env.config.rigid_vehicle import RigidVehicleConfig, is_rigid
 from vbi_env.envs.config import (
     MAX_ACCELERATION,
@@ -26,7 +27,6 @@ from vbi_env.envs.config import (
     _check_speed_range,
     _ControlConfig,
 )
-from vbi_env.envs.payload import PAYLOADS, PayloadConfig
 from vbi_env.errors import check_real, check_sequence, fail
 
 __all__ = [
@@ -135,7 +135,7 @@ class _RigidControlConfig(CrossingConfig):
     payload: PayloadConfig | None = param(
         None,
         doc="the payload block at the rated load (None: the vehicle preset's, "
-        "vbi_env.envs.payload.PAYLOADS)",
+        "vbi_env.config.payload.PAYLOADS)",
         kind="rule",
         check=_check_payload,
         allowed="None or a table of payload keys",

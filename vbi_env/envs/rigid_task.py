@@ -31,6 +31,7 @@ import numpy as np
 from gymnasium import spaces
 
 from vbi_env.config import RoadConfig, config_to_dict
+from vbi_env.config.payload import vehicle_with_payload
 from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
 from vbi_env.core.kinematics import constant_acceleration
 from vbi_env.core.plan import check_monitors
@@ -41,7 +42,6 @@ from vbi_env.envs.lanes import PayloadLanes
 from vbi_env.envs.observation import ObservationLayout, static_reference
 from vbi_env.envs.observation_v1 import full_layout, onboard_layout, onboard_state
 from vbi_env.envs.options import OPTION_KEYS, reset_pins
-from vbi_env.envs.payload import vehicle_with_payload
 from vbi_env.envs.rewards import impact_reference, impact_reference_weights
 from vbi_env.envs.rewards_v1 import StepRecord
 from vbi_env.envs.spec import EnvSpec, env_spec

@@ -44,7 +44,7 @@ class SpeedControlV1Env(VBIEnv):
     deck. Each episode draws, from the env's generator and in this order, the road class
     (uniform over ``road_classes`` = A-D), the payload fraction of the rated load (uniform over
     ``payload_levels`` = 0, 0.5, 1: the body's mass, centre of gravity and pitch inertia change
-    as a rigid payload block is added, :mod:`vbi_env.envs.payload`), the initial speed (uniform
+    as a rigid payload block is added, :mod:`vbi_env.config.payload`), the initial speed (uniform
     in ``initial_speed_range`` = [8, 16] m/s) and the road profile. ``reset(options=...)`` pins
     any of them: ``{"road": "C", "payload": 1.0, "initial_speed": 12.0}`` (``payload`` must be
     one of ``payload_levels``; in the vector env a value for every reset sub-env or one per
