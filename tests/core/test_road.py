@@ -22,44 +22,86 @@ def ensemble_psd(model, n_profiles, dx, seed=0):
     return f, p.mean(axis=0), np.var(r, axis=1).mean()
 
 
-def band_compare(model, f, p, lo, hi, n_bands=16):
+#: ISO 8608's reference wavenumber (cycle/m)
+N0 = 0.1
+
+
+def iso8608_psd(n, gd, w):
+    """ISO 8608 (2016) displacement PSD G_d(n) = G_d(n0) (n / n0)^-w (m^3), n in cycle/m."""
+    return gd * (np.asarray(n) / N0) ** -w
+
+
+def iso8608_variance(gd, w, lo, hi):
+    """Integral of :func:`iso8608_psd` from ``lo`` to ``hi`` (cycle/m), m^2."""
+    if w == 1:
+        return gd * N0 * np.log(hi / lo)
+    return gd * N0**w * (lo ** (1 - w) - hi ** (1 - w)) / (w - 1)
+
+
+def band_compare(target, f, p, lo, hi, n_bands=16):
+    """Welch estimate over the band average of ``target`` (a PSD in cycle/m), per band - 1."""
     edges = np.geomspace(lo, hi, n_bands + 1)
     rel = []
     for a, b in itertools.pairwise(edges):
         sel = (f >= a) & (f < b)
         fine = np.linspace(a, b, 200)
-        target = np.mean(model.psd_cycles(fine))
-        rel.append(p[sel].mean() / target - 1)
+        rel.append(p[sel].mean() / np.mean(target(fine)) - 1)
     return np.array(rel)
 
 
-@pytest.mark.parametrize("road", [{"class": "C"}, {"gd": 32e-6, "waviness": 2.5}])
-def test_iso_ensemble_psd_and_variance(road):
+@pytest.mark.parametrize(
+    "road, gd, w",
+    [({"class": "C"}, 256e-6, 2.0), ({"gd": 32e-6, "waviness": 2.5}, 32e-6, 2.5)],
+    ids=["class-C", "gd32-w2.5"],
+)
+def test_iso_ensemble_psd_and_variance(road, gd, w):
+    """Against ISO 8608's formula written out (class C: G_d(n0) = 256e-6 m^3, the geometric
+    mean of the class, w = 2), not the model's own psd functions."""
     model = build_road(road)
     f, p, var = ensemble_psd(model, 200, 0.05)
     lo, hi = model.config.band
+    assert (lo, hi) == (0.011, 2.83)  # docs/model.md §3: the band in cycle/m
+
+    def target(n):
+        return iso8608_psd(n, gd, w)
+
     # Welch with Hann windows cannot resolve the first few resolution widths of a record;
     # from 0.05 cycle/m (4.5 n_min) up the ensemble estimate must match band by band
-    rel = band_compare(model, f, p, 0.05, hi * 0.9)
+    # (measured, seed 0: at most 0.074 / 0.086 in all bands, 0.040 / 0.042 above the first two)
+    rel = band_compare(target, f, p, 0.05, hi * 0.9)
     assert np.max(np.abs(rel)) < 0.10, rel
     assert np.max(np.abs(rel[2:])) < 0.05, rel
-    assert var == pytest.approx(model.variance, rel=0.05)
-    # the lowest harmonics carry exactly the target PSD
+    exact_var = iso8608_variance(gd, w, lo, hi)
+    assert var == pytest.approx(exact_var, rel=0.03)  # measured: -0.8 % and -1.4 %
+    # the lowest harmonics carry exactly the target PSD: A_k = sqrt(2 G_d(n_k) dn)
     np.testing.assert_allclose(
-        model.amplitudes[:5], np.sqrt(2 * model.psd(model.band_centres[:5]) * model.band_width)
+        model.amplitudes[:5],
+        np.sqrt(2 * target(model.band_centres[:5]) * model.band_width),
+        rtol=1e-12,
     )
-    # the discrete variance is the integral of the target PSD over the band
-    n = np.linspace(lo, hi, 200_001)
-    assert model.variance == pytest.approx(np.trapezoid(model.psd_cycles(n), n), rel=0.01)
+    # the discrete variance sum A_k^2 / 2 is the midpoint rule (1000 bands) of the exact band
+    # integral, low where the PSD is steepest (measured: -5.4e-3 for w = 2, -1.0e-2 for 2.5)
+    assert model.variance == pytest.approx(exact_var, rel=0.015)
 
 
 def test_paper_angular_convention_psd():
-    model = build_road({"gd": 256e-6, "convention": "paper-angular"})
+    """The paper's angular reading (docs/model.md §3): S(Omega) = G_d (Omega / Omega0)^-2 per
+    rad/m, Omega0 = 1 / (2 pi) rad/m, so per cycle/m G(n) = 2 pi S(2 pi n), over Omega in
+    [0.011, 2.83] rad/m."""
+    gd = 256e-6
+    model = build_road({"gd": gd, "convention": "paper-angular"})
     f, p, var = ensemble_psd(model, 100, 0.25)
-    lo, hi = np.array(model.config.band) / (2 * np.pi)  # rad/m -> cycle/m
-    rel = band_compare(model, f, p, lo * 5, hi * 0.9)
-    assert np.max(np.abs(rel)) < 0.10, rel
-    assert var == pytest.approx(model.variance, rel=0.05)
+    lo, hi = np.array([0.011, 2.83]) / (2 * np.pi)  # rad/m -> cycle/m
+
+    def target(n):
+        omega = 2 * np.pi * np.asarray(n)
+        return 2 * np.pi * gd * (omega * 2 * np.pi) ** -2.0
+
+    rel = band_compare(target, f, p, lo * 5, hi * 0.9)
+    assert np.max(np.abs(rel)) < 0.07, rel  # measured: 0.045 (seed 0, 100 profiles)
+    exact_var = gd / (2 * np.pi) ** 2 * (1 / 0.011 - 1 / 2.83)  # integral of S over the band
+    assert var == pytest.approx(exact_var, rel=0.03)  # measured: -0.8 %
+    assert model.variance == pytest.approx(exact_var, rel=0.01)  # measured: -5.4e-3
 
 
 def test_conventions_are_scaled_as_model_md_says():

@@ -52,8 +52,11 @@ def test_braking_shifts_tyre_load_to_front_quasi_statically():
     resp = sim.advance(5000, accel=[-1.0], record=frozenset({"contact_force"}))
     assert sim.speed[0] == pytest.approx(5.0)
     comp = resp.contact_force[:, 0].mean(axis=0)
-    expected = build_vehicle("foton-dumper").load_transfer(-1.0)
-    np.testing.assert_allclose(comp - model.static_loads, -expected, rtol=2e-3)
+    # the closed form m a h / wheelbase (25 t, 1 m/s^2, h = 1.5 m, wheelbase to the tandem's
+    # centre 3.8 + 1.35 / 2 m) onto the front axle, taken equally off the two tandem axles
+    transfer = 25_000 * 1.0 * 1.5 / (3.8 + 1.35 / 2)
+    expected = np.array([transfer, -transfer / 2, -transfer / 2])
+    np.testing.assert_allclose(comp - model.static_loads, expected, rtol=2e-3)
     assert sim.x[0] < 0  # still on the approach
 
 
