@@ -399,6 +399,16 @@ class SpeedControlConfig(_ControlConfig):
         return self.speed_limit
 
 
+def check_target_speed(path: str, out: Mapping[str, Any]) -> None:
+    """Raise ConfigError unless a braking task's ``target_speed`` >= its ``min_speed`` (m/s)."""
+    if out["target_speed"] < out["min_speed"]:
+        fail(
+            f"{path}.target_speed",
+            out["target_speed"],
+            f"must be >= min_speed = {out['min_speed']:g} m/s (else it cannot be met)",
+        )
+
+
 @dataclass(frozen=True, kw_only=True)
 class BrakingConfig(_ControlConfig):
     """``vbi/Braking-v0``: a braking effort in [0, 1] per decision interval.
@@ -443,12 +453,7 @@ class BrakingConfig(_ControlConfig):
     @classmethod
     def _check_rules(cls, path: str, out: dict[str, Any], data: Mapping[str, Any]) -> None:
         super()._check_rules(path, out, data)
-        if out["target_speed"] < out["min_speed"]:
-            fail(
-                f"{path}.target_speed",
-                out["target_speed"],
-                f"must be >= min_speed = {out['min_speed']:g} m/s (else it cannot be met)",
-            )
+        check_target_speed(path, out)
         cls._check_speeds_within(path, out, out["min_speed"], math.inf)
 
     @property

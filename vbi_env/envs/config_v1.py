@@ -23,9 +23,11 @@ from vbi_env.envs.config import (
     MAX_ACCELERATION,
     MAX_SPEED,
     MAX_WEIGHT,
+    BrakingConfig,
     CrossingConfig,
     _check_speed_range,
     _ControlConfig,
+    check_target_speed,
 )
 from vbi_env.errors import check_real, check_sequence, fail
 
@@ -327,36 +329,17 @@ class BrakingV1Config(_RigidControlConfig):
     max_deceleration: float = inherit(
         _RigidControlConfig, "max_deceleration", default=5.0, dataclass_default=False
     )
-    target_speed: float = param(
-        8.0,
-        doc="speed to reach by the target point",
-        allowed="(0, 100], >= min_speed",
-        dataclass_default=False,
-        **_SPEED,
+    target_speed: float = inherit(BrakingConfig, "target_speed", dataclass_default=False)
+    target_position: float | None = inherit(
+        BrakingConfig, "target_position", dataclass_default=False
     )
-    target_position: float | None = param(
-        None,
-        doc="target point, from the deck entrance (None: the deck end)",
-        unit="m",
-        low=0.0,
-        optional=True,
-        allowed="[0, L + truck length], or None",
-        dataclass_default=False,
-    )
-    target_weight: float = param(
-        10.0, doc="reward weight of missing the target speed", dataclass_default=False, **_WEIGHT
-    )
+    target_weight: float = inherit(BrakingConfig, "target_weight", dataclass_default=False)
 
     @classmethod
     def _check_rules(cls, path: str, out: dict[str, Any], data: Mapping[str, Any]) -> None:
         """Check the shared rules plus ``target_speed`` >= ``min_speed``."""
         super()._check_rules(path, out, data)
-        if out["target_speed"] < out["min_speed"]:
-            fail(
-                f"{path}.target_speed",
-                out["target_speed"],
-                f"must be >= min_speed = {out['min_speed']:g} m/s (else it cannot be met)",
-            )
+        check_target_speed(path, out)
 
     @property
     def reference_speed(self) -> float:
