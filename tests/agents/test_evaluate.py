@@ -46,7 +46,14 @@ def test_quick_runs_end_to_end(tmp_path, capsys):
     for r in rows:
         assert int(r["episodes"]) == 8 and int(r["truncated"]) == 0
         assert all(r[c] != "" for c in (*REQUIRED, "travel_time_mean", "lift_off_rate"))
-        assert float(r["daf_p95"]) >= float(r["daf_mean"]) - 0.2
+        # the largest monitor's DAF is at least the primary monitor's in every episode
+        assert float(r["daf_max_mean"]) >= float(r["daf_mean"])
+    # one row recomputed from its episodes (the CSV holds 6 significant digits: rel 1e-5)
+    eps = run_episodes(make_policy("rule-based", "braking"), "braking", benchmark_seeds(8))
+    (row,) = [r for r in rows if (r["task"], r["policy"]) == ("braking", "rule-based")]
+    assert float(row["daf_p95"]) == pytest.approx(np.percentile(eps["daf"], 95), rel=1e-5)
+    assert float(row["daf_mean"]) == pytest.approx(eps["daf"].mean(), rel=1e-5)
+    assert float(row["return_mean"]) == pytest.approx(eps["return"].mean(), rel=1e-5)
     printed = capsys.readouterr().out
     assert printed.startswith("| task | policy | return (95 % CI) |")
     assert printed.count("| speed-control |") >= len(DEFAULT_POLICIES)

@@ -14,6 +14,7 @@ from agents.policies import (
 )
 from agents.registry import BASELINE_POLICIES, make_policy
 from agents.rollout import run_episodes
+from vbi_env.core.simulate import REPRODUCIBILITY_RTOL
 
 CONTROL_IDS = ("vbi/SpeedControl-v0", "vbi/Braking-v0")
 IDS = ("vbi/Crossing-v0", *CONTROL_IDS)
@@ -41,13 +42,19 @@ def test_every_baseline_runs_on_every_control_id(env_id, name):
     policy = make_policy(name, env_id)
     assert policy.name == name and policy.spec.env_id == env_id
     env = gym.make(env_id)
-    xs, vs, _, _info = _rollout(env, policy, seed=3)
+    xs, vs, _, info = _rollout(env, policy, seed=10_000)
     assert xs[-1] >= env.unwrapped.geometry.exit_position
     assert np.all(vs >= 2.0 - 1e-9)
-    # batched through the native vector env: same episode count, all finite
+    # batched through the native vector env: the single env's episode of the same seed (to
+    # REPRODUCIBILITY_RTOL: a batch of 3; measured bitwise), all finite, none truncated
     eps = run_episodes(policy, env_id, [10_000, 10_001, 10_002])
     assert np.all(np.isfinite(eps["return"])) and not eps["truncated"].any()
-    assert np.all(eps["daf"] >= 1.0 - 0.5) and np.all(eps["travel_time"] > 0)
+    assert eps["daf"][0] == pytest.approx(info["daf"], rel=REPRODUCIBILITY_RTOL)
+    assert eps["daf_max"][0] == pytest.approx(info["daf_monitors"].max(), rel=REPRODUCIBILITY_RTOL)
+    assert eps["travel_time"][0] == pytest.approx(info["time"], abs=1e-9)
+    # the primary monitor's DAF is one of the monitors'; measured over these policies and
+    # seeds: 1.02 to 1.37 (a rough class-C road at 6.5 to 14 m/s)
+    assert np.all(eps["daf_max"] >= eps["daf"]) and np.all((eps["daf"] > 0.95) & (eps["daf"] < 1.6))
 
 
 @pytest.mark.parametrize("name", [*BASELINE_POLICIES, "ppo", "sac"])

@@ -90,10 +90,10 @@ def test_default_modal_reduction_matches_full_model(road):
     full = vbi_env.simulate(road=road, seeds=seeds, modes=None, record=())
     red = vbi_env.simulate(road=road, seeds=seeds, record=())
     assert red.model_info["modes"] < full.model_info["modes"]
-    np.testing.assert_allclose(red.daf, full.daf, rtol=5e-3)
-    # measured: below 1e-4 with the static correction
-    np.testing.assert_allclose(red.daf, full.daf, rtol=5e-4)
-    np.testing.assert_allclose(red.daf_moment[:, 0], full.daf_moment[:, 0], rtol=5e-3)
+    # measured (seeds 0-2, docs/validation.md §5): DAF 6.8e-5 (smooth) and 5.2e-5 (class C);
+    # moment DAF 2.8e-5 and 3.2e-4; bounds with a margin of about 3
+    np.testing.assert_allclose(red.daf, full.daf, rtol=2e-4)
+    np.testing.assert_allclose(red.daf_moment[:, 0], full.daf_moment[:, 0], rtol=1e-3)
 
 
 def test_static_correction_recovers_truncated_modes():
