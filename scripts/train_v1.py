@@ -52,9 +52,9 @@ from vbi_env.envs.sb3 import make_sb3_vec_env
 #: torch threads of the runs (``--threads``)
 THREADS = [1]
 #: env steps per run, per algorithm (the v1 table's stated budgets)
-BUDGETS: dict[str, int] = {"ppo": 100_000, "sac": 50_000}
+BUDGETS: dict[str, int] = {"ppo": 50_000, "sac": 25_000}
 #: validation evaluations per run
-EVALUATIONS = 10
+EVALUATIONS = 5
 #: sub-envs of the training vector env, per algorithm (64: the batched env's cost per env step
 #: is 0.7 ms at 64 sub-envs against 1.8 ms at 16 on this machine, its Python overhead being per
 #: call; SAC keeps one gradient step per 8 env steps through ``gradient_steps``)
