@@ -57,7 +57,8 @@ def _num(v: Any, digits: int = 3) -> str:
 def summary_table(result: Any) -> str:
     """Render the compact text table: one line per convention x level x speed.
 
-    Our statistics of 1+IM on the left, the paper's Table 3 on the right.
+    Our statistics of 1+IM on the left, the paper's Table 3 on the right (where the study
+    asks for it, ``paper_reference``).
 
     Parameters
     ----------
@@ -71,11 +72,13 @@ def summary_table(result: Any) -> str:
     """
     s = result.summary
     several = len(result.config.pairs) > 1
+    paper = result.config.paper_reference
     lines = []
     head = (
         (f"{'response':<11}{'point':<16}" if several else "")
         + f"{'convention':<14}{'class':<7}{'S_r 1e-6 m³':>12} {'speed':>20}{'n':>5}"
-        f"{'mean':>8}{'max':>7}{'min':>7}{'std':>7}  │{'paper':>7}{'max':>7}{'min':>7}{'std':>7}"
+        f"{'mean':>8}{'max':>7}{'min':>7}{'std':>7}"
+        + (f"  │{'paper':>7}{'max':>7}{'min':>7}{'std':>7}" if paper else "")
     )
     lines.append(head)
     lines.append("─" * len(head))
@@ -83,9 +86,13 @@ def summary_table(result: Any) -> str:
         lines.append(
             (f"{r.response:<11}{r.point:<16}" if several else "")
             + f"{r.convention:<14}{r.road_class:<7}{r.gd * 1e6:>12g} {speed_label(r.speed):>20}"
-            f"{r.n:>5}{_num(r.mean):>8}{_num(r.max):>7}{_num(r.min):>7}{_num(r.std):>7}  │"
-            f"{_num(r.paper_mean):>7}{_num(r.paper_max):>7}{_num(r.paper_min):>7}"
-            f"{_num(r.paper_std):>7}"
+            f"{r.n:>5}{_num(r.mean):>8}{_num(r.max):>7}{_num(r.min):>7}{_num(r.std):>7}"
+            + (
+                f"  │{_num(r.paper_mean):>7}{_num(r.paper_max):>7}{_num(r.paper_min):>7}"
+                f"{_num(r.paper_std):>7}"
+                if paper
+                else ""
+            )
         )
     first = s[(s.response == s.response.iloc[0]) & (s.point == s.point.iloc[0])] if len(s) else s
     failed = int(first.failed.sum())
@@ -353,8 +360,9 @@ def _damping_lines(result: Any) -> list[str]:
         )
         zeta_alt = build_bridge(other).damping_ratios(n)
         out += [
-            f"The deck's Rayleigh damping, C = a M + b K, is matched to {damping.ratio:.1%} on "
-            f"modes {own[0]} and {own[1]}; its stiffness part damps the higher modes more. "
+            "The deck's Rayleigh damping, C = a M + b K, is matched to "
+            f"{damping.ratio * 100:.1f} % on modes {own[0]} and {own[1]}; its stiffness part "
+            "damps the higher modes more. "
             "A bending moment takes more of the higher modes than a deflection does (a mode's "
             "curvature grows as the square of its wavenumber), so the moments' 1+IM depends "
             f"more on this choice. The modal damping ratios of this bridge, and with the same "
@@ -383,7 +391,9 @@ def _damping_lines(result: Any) -> list[str]:
         "",
         "The same crossings (seeds) under both anchorings: the 95 % interval of a change of "
         "the mean is at most ±0.007 (paired differences). The moments beside the interior "
-        "supports move most; the midspans' moments and every deflection hardly move. "
+        "supports move most; the midspans' moments and every deflection hardly move. On a "
+        "deck of n equal spans the first n modes are one family (close frequencies), so the "
+        "anchoring that corresponds to the paper's modes 1 and 3 is modes 1 and n + 1. "
         f"Command: `{DAMPING_SENSITIVITY_COMMAND}`; for this bridge, run the study's TOML "
         "through `examples/own_bridge.py --study FILE.toml --compare-damping 1 3` "
         "(docs/engineering.md, *Damping*).",
