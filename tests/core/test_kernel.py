@@ -212,7 +212,20 @@ def test_non_finite_state_raises_and_changes_nothing():
         sim.advance(20, accel=np.zeros(3))
     assert err.value.crossings.tolist() == [1]
     assert np.array_equal(summary(sim), before, equal_nan=True)
-    sim.advance(20, accel=np.zeros(3), rows=[0, 2])  # the others go on
+    # the others go on, and exactly as the same rows of an uncorrupted batch do
+    x_before = sim.x.copy()
+    sim.advance(20, accel=np.zeros(3), rows=[0, 2])
+    clean = make("numba", controlled=True, batch=3)
+    clean.advance(20, accel=np.zeros(3))
+    clean.advance(20, accel=np.zeros(3), rows=[0, 2])
+    assert np.all(sim.x[[0, 2]] > x_before[[0, 2]]) and sim.x[1] == x_before[1]
+    for got, want in (
+        (sim.x, clean.x),
+        (sim.speed, clean.speed),
+        (sim.w_prev, clean.w_prev),
+        (sim.running.dynamic_deflection, clean.running.dynamic_deflection),
+    ):
+        assert np.array_equal(got[[0, 2]], want[[0, 2]])
 
 
 @pytest.mark.parametrize("batch", [1, 37])

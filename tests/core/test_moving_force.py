@@ -14,6 +14,8 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import vbi_env
+from tests.test_docs_numbers import close
+from tests.test_validation_numbers import table, validation
 from vbi_env.core.constants import GRAVITY
 from vbi_env.study_data import reference_table
 
@@ -88,6 +90,9 @@ def test_moving_force_daf_matches_fryba(row):
     # measured (docs/validation.md §3): FE against the series within 3e-5 for every alpha
     assert res.daf[0] == pytest.approx(own, rel=1e-4)
     assert res.daf[0] == pytest.approx(ref, rel=1e-4)
+    # docs/validation.md §3 prints this row's series and vbi_env values (5 decimals)
+    (printed,) = [r for r in table(validation(), "| α | reference") if float(r[0]) == alpha]
+    assert close(printed[2], own) and close(printed[3], res.daf[0]), printed
 
 
 def single_mode_daf(alpha: float) -> float:

@@ -5,6 +5,8 @@ import pytest
 from modal_reference import crossing, midspan_static
 
 import vbi_env
+from tests.test_docs_numbers import close
+from tests.test_validation_numbers import table, validation
 from vbi_env.core.constants import GRAVITY
 
 CASE = {"bridge": "yang-yau-1997", "vehicle": "yang-yau-sprung-mass", "speed": 100 / 3.6}
@@ -80,6 +82,10 @@ def test_static_reference_and_amplification_against_the_independent_modal_soluti
     assert res.daf[0] == pytest.approx(REFERENCE_DAF, rel=5e-4)
     # docs/validation.md §4 publishes the default run's peak as 0.22315 mm: pinned
     assert res.max_dynamic_deflection[0, 0] == pytest.approx(2.2315017967205344e-4, rel=1e-7)
+    rows = {r[0]: r[1] for r in table(validation(), "| run | peak deflection (mm)")}
+    assert close(
+        rows["default (auto modes, dt 1 ms, 0.5 m)"], res.max_dynamic_deflection[0, 0] * 1e3
+    )
 
 
 @pytest.mark.slow

@@ -90,4 +90,4 @@ def test_vector_env_pickle_and_deepcopy(how):
         s1, s2 = venv.step(a), clone.step(a)
         for x, y in zip(s1[:4], s2[:4], strict=True):
             np.testing.assert_array_equal(x, y)
-        assert s1[4].keys() == s2[4].keys()
+        assert_info_equal(s1[4], s2[4])  # every info entry (and its mask), bit for bit

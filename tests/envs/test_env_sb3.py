@@ -24,8 +24,11 @@ def test_adapter_follows_the_vec_env_protocol(env_id):
     np.testing.assert_array_equal(obs, ref.reset(seed=5)[0])  # seeds 5, 6, 7
     assert venv.get_attr("render_mode") == [None] * 3
     assert venv.env_is_wrapped(gym.Wrapper) == [False] * 3
+    # sub-env 0 is the single env of seed 5 until its first episode ends (to rounding: a
+    # batch of 3 against a batch of 1 in the kernel)
     single = gym.make(env_id, **FAST)
-    single.reset(seed=5)
+    np.testing.assert_array_equal(single.reset(seed=5)[0], obs[0])
+    single_running = True
     done_seen = False
     for _ in range(40):
         actions = np.stack([venv.action_space.sample() for _ in range(3)])
@@ -34,6 +37,13 @@ def test_adapter_follows_the_vec_env_protocol(env_id):
         obs, rewards, dones, infos = venv.step(actions)
         assert rewards.dtype == np.float32 and dones.dtype == bool and len(infos) == 3
         assert np.all(np.isfinite(obs))
+        if single_running:
+            s_obs, s_reward, s_term, s_trunc, _ = single.step(actions[0])
+            assert bool(dones[0]) == (s_term or s_trunc)
+            mine = infos[0]["terminal_observation"] if dones[0] else obs[0]
+            np.testing.assert_allclose(mine, s_obs, rtol=1e-5, atol=1e-6)
+            assert rewards[0] == pytest.approx(s_reward, rel=1e-5, abs=1e-6)
+            single_running = not dones[0]
         for i in np.flatnonzero(dones):
             done_seen = True
             term = infos[i]["terminal_observation"]

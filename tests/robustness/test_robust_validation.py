@@ -296,9 +296,8 @@ def test_typos_of_every_key_suggest_the_key(coerce, base, path):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_typos_of_every_env_key_suggest_the_key(env_id):
-    cls = gym.spec(env_id)
     defaults = gym.make(env_id).unwrapped.default_config()
-    assert cls is not None
+    assert len([k for k in defaults if len(k) >= 4]) >= 10  # the loop below checks something
     for key in defaults:
         if len(key) < 4:
             continue

@@ -12,8 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 from study_support import small
+from threadpoolctl import threadpool_info, threadpool_limits
 
 import vbi_env
+from vbi_env.core.simulate import REPRODUCIBILITY_RTOL
 from vbi_env.study import RUN_COLUMNS, SUMMARY_COLUMNS, StudyError, load_study, replay, run_study
 from vbi_env.study.chunks import blas_threads, plan_chunks
 
@@ -56,7 +58,9 @@ def test_runs_and_summary_tables(reference):
     )
     # the smooth road is the same crossing for every seed; rougher roads amplify more
     smooth = runs[runs.level == 0].daf
-    assert smooth.nunique() == 1 and 1.0 < smooth.iloc[0] < 1.05
+    # the paper case's smooth-road DAF (tests/core/test_paper_case.py pins it; docs: 1.0162)
+    assert smooth.nunique() == 1
+    assert smooth.iloc[0] == pytest.approx(1.016151507078702, rel=REPRODUCIBILITY_RTOL)
     means = res.summary["mean"].to_numpy()
     assert means[0] < means[1] < means[2]
     # the paper's Table 3 beside ours where it has the level
@@ -200,12 +204,25 @@ def test_chunks_do_not_depend_on_the_execution_order():
     assert meta["study"]["conventions"] == ["iso", "paper-angular"]
 
 
+def _blas_thread_counts() -> list[int]:
+    return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+
 def test_blas_threads_is_restored():
-    with blas_threads(1):
-        a = np.ones((50, 50)) @ np.ones((50, 50))
-    assert a[0, 0] == 50.0
-    with blas_threads(None):
-        pass
+    """The BLAS libraries' thread counts (threadpoolctl) inside and after the block."""
+    with threadpool_limits(limits=2, user_api="blas"):  # a known setting to restore
+        before = _blas_thread_counts()
+        assert before and all(n == 2 for n in before), before
+        with blas_threads(1):
+            assert _blas_thread_counts() == [1] * len(before)
+            a = np.ones((50, 50)) @ np.ones((50, 50))
+        assert a[0, 0] == 50.0
+        assert _blas_thread_counts() == before
+        with blas_threads(None):  # None and 0 leave the setting alone
+            assert _blas_thread_counts() == before
+        with blas_threads(0):
+            assert _blas_thread_counts() == before
+        assert _blas_thread_counts() == before
 
 
 def test_a_running_study_locks_its_folder(fast_reference, tmp_path):
