@@ -199,3 +199,19 @@ def test_compare_damping_changes_only_with_the_anchor_modes():
     moments = other[other.response == "moment"]
     assert len(moments) == 7 and (moments.mean_diff.abs() > 1e-6).all()
     assert (other.mean_diff_ci >= 0).all()
+
+
+def test_the_tutorial_quotes_the_reports_damping_sensitivity():
+    """docs/engineering.md's table of the paper's bridge is the report's (one measurement)."""
+    pytest.importorskip("pandas")
+    from vbi_env.study.report import DAMPING_SENSITIVITY, DAMPING_SENSITIVITY_COMMAND
+
+    doc = (EXAMPLES.parent / "docs" / "engineering.md").read_text(encoding="utf-8")
+    assert " ".join(DAMPING_SENSITIVITY_COMMAND.split()) in " ".join(
+        doc.replace("\\\n", "").split()
+    )
+    rows = _table_rows(doc, "**The paper's bridge**")
+    assert len(rows) == len(DAMPING_SENSITIVITY)
+    for row, (what, cells) in zip(rows, DAMPING_SENSITIVITY, strict=True):
+        assert row[0] == what
+        assert row[1:] == [f"{m:+.3f} ({p:+.3f})" for m, p in cells]
