@@ -66,7 +66,6 @@ LIBRARY_TRUCK = "five-axle-semitrailer"
 LEVELS: tuple[Any, ...] = ("A", "B", "C")
 SPEEDS: tuple[Any, ...] = ("36 km/h", "72 km/h")
 PROFILES = 50
-TOML = Path(__file__).with_name("three_span_study.toml")
 
 
 def _sig(x: float, digits: int = 4) -> float:
@@ -255,6 +254,11 @@ def compare_damping(config: StudyConfig, modes: Sequence[int]) -> pd.DataFrame:
     """
     env = config.resolved_env()
     bridge = copy.deepcopy(env["bridge"])
+    if not bridge["damping"].get("ratio"):
+        raise ValueError(
+            f"bridge.damping = {bridge['damping']!r}: compare_damping needs a 'ratio' matched on "
+            "two modes (not coefficients, not zero)"
+        )
     bridge["damping"] = {**bridge["damping"], "modes": list(modes)}
     other = config.replace(env={"bridge": bridge})
     keys = ["response", "point", "x", "road_class", "gd", "speed"]
