@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vbi_env.config import RoadConfig, check_quantity
 from vbi_env.config.declare import declared, keys_of, param, validate_declared
 from vbi_env.core import DtWarning, RoadModel, build_model, plan_crossing
 from vbi_env.core.plan import check_monitors
@@ -53,6 +52,8 @@ from vbi_env.errors import (
     check_keys,
     fail,
 )
+from vbi_env.study.env_table import CELL_ROAD_KEYS, check_env, crossing_defaults, merge_env
+from vbi_env.study.platoons import check_platoons, platoon_label
 from vbi_env.study.presets import (
     FIELD_SPEEDS,
     PAPER_LEVELS,
@@ -112,21 +113,6 @@ STUDY_BACKEND = "numpy"
 #: Version of the results layout (runs.csv/summary.csv columns); part of the study hash.
 #: 2: responses and points (summary.csv's response, point, x and interval columns).
 FORMAT_VERSION = 2
-
-#: env keys the study sets per cell (not allowed in ``[env]``).
-_CELL_ENV_KEYS = ("speed",)
-_CELL_ROAD_KEYS = ("gd", "class", "class_value", "convention")
-#: env keys a study cannot use (every crossing must run to its end).
-_FORBIDDEN_ENV_KEYS = ("max_episode_time",)
-
-
-def _crossing_defaults() -> dict[str, Any]:
-    return CrossingConfig.default_config()
-
-
-def _road_template_keys() -> list[str]:
-    return [k for k in keys_of(RoadConfig) if k not in _CELL_ROAD_KEYS]
-
 
 # ---------------------------------------------------------------------------------------------
 # the study config
@@ -208,6 +194,16 @@ class StudyConfig:
         allowed="'auto', 'primary', 'standard', or a list of standard section names and deck "
         "positions (m)",
     )
+    platoons: tuple[dict[str, Any], ...] = param(
+        (),
+        doc="several vehicles on the deck: one platoon table each (vehicles, headway in m), "
+        "each run as its own study in a folder of its own, reported side by side (empty: the "
+        "env's vehicle alone)",
+        unit="m",
+        kind="rule",
+        check=check_platoons,
+        allowed="a list of platoon tables {vehicles = [...], headway = [...]}",
+    )
     paper_reference: bool = param(
         True,
         doc="put the paper's Table 3 beside our statistics",
@@ -248,7 +244,7 @@ class StudyConfig:
                 continue
             if key in STUDY_KEYS:
                 raise ConfigError(f"key {key!r} in {path} belongs in the [study] table")
-            if key in _crossing_defaults():
+            if key in crossing_defaults():
                 raise ConfigError(f"key {key!r} in {path} belongs in the [env] table")
         check_keys(data, ("study", "env"), path)
         study = data.get("study", {})
@@ -261,13 +257,13 @@ class StudyConfig:
             base = _preset_data(study["preset"], f"{path}.study.preset")
         merged_study = {**base.get("study", {}), **{k: v for k, v in study.items()}}
         merged_study.pop("preset", None)
-        merged_env = _merge_env(base.get("env", {}), env)
+        merged_env = merge_env(base.get("env", {}), env)
         return cls._build(merged_study, merged_env, path)
 
     @classmethod
     def _build(cls, study: Mapping[str, Any], env: Mapping[str, Any], path: str) -> StudyConfig:
         values = validate_declared(cls, study, f"{path}.study")
-        cfg = cls(**values, env=_check_env(env, f"{path}.env"))
+        cfg = cls(**values, env=check_env(env, f"{path}.env"))
         cfg.validate_cells(path)
         return cfg
 
@@ -277,7 +273,7 @@ class StudyConfig:
         env = dict(self.env)
         for key, value in changes.items():
             if key == "env":
-                env = _merge_env(env, value)
+                env = merge_env(env, value)
             else:
                 check_keys({key: value}, [k for k in STUDY_KEYS if k != "preset"], "study")
                 study[key] = value
@@ -287,12 +283,19 @@ class StudyConfig:
         """Return the quick version: at most :data:`QUICK_PROFILES` profiles a cell, ``-quick``."""
         if self.name.endswith("-quick"):
             return self.replace(profiles=min(self.profiles, QUICK_PROFILES))
+        extra = {}  # a preset's quick twin may thin its platoons too
         if self.name in PRESETS and f"{self.name}-quick" in PRESETS:
-            desc = PRESETS[f"{self.name}-quick"]["study"]["description"]
+            twin = PRESETS[f"{self.name}-quick"]["study"]
+            desc = twin["description"]
+            if "platoons" in twin:
+                extra["platoons"] = twin["platoons"]
         else:
             desc = f"{self.description} (quick: {QUICK_PROFILES} profiles per cell)".strip()
         return self.replace(
-            profiles=min(self.profiles, QUICK_PROFILES), name=f"{self.name}-quick", description=desc
+            profiles=min(self.profiles, QUICK_PROFILES),
+            name=f"{self.name}-quick",
+            description=desc,
+            **extra,
         )
 
     # ------------------------------------------------------------------ views
@@ -309,6 +312,8 @@ class StudyConfig:
         study = self.study_dict()
         if study["chunk_size"] is None:
             del study["chunk_size"]
+        if not study["platoons"]:
+            del study["platoons"]
         return {"study": study, "env": copy.deepcopy(dict(self.env))}
 
     @property
@@ -328,13 +333,26 @@ class StudyConfig:
 
     @property
     def n_crossings(self) -> int:
-        """Crossings of the whole study (cells x profiles)."""
-        return len(self.cells) * self.profiles
+        """Crossings of the whole study (cells x profiles, x platoons if any)."""
+        return len(self.cells) * self.profiles * max(1, len(self.platoons))
+
+    def platoon_studies(self) -> list[tuple[str, StudyConfig]]:
+        """(label, study) of each platoon: this study with that platoon as ``env.vehicle``.
+
+        Empty without ``platoons``. Each runs (and resumes) as a study of its own.
+        """
+        out = []
+        for table in self.platoons:
+            label = platoon_label(table)
+            study = {**self.study_dict(), "platoons": [], "name": f"{self.name}-{label}"}
+            env = {**copy.deepcopy(dict(self.env)), "vehicle": copy.deepcopy(table)}
+            out.append((label, type(self)._build(study, env, f"config.platoons[{label}]")))
+        return out
 
     @property
     def dt(self) -> float:
         """Integrator step of the study's crossings (s)."""
-        return float(self.env.get("dt", _crossing_defaults()["dt"]))
+        return float(self.env.get("dt", crossing_defaults()["dt"]))
 
     def base_env(self) -> dict[str, Any]:
         """Return the env overrides over the study's own defaults.
@@ -395,7 +413,7 @@ class StudyConfig:
         out = CrossingConfig.from_kwargs(**kw).to_dict()
         out.pop("speed", None)
         road = out.get("road", {})
-        for key in _CELL_ROAD_KEYS:
+        for key in CELL_ROAD_KEYS:
             road.pop(key, None)
         return out
 
@@ -404,6 +422,8 @@ class StudyConfig:
         study = self.study_dict()
         for key in ("name", "description", "paper_reference"):
             study.pop(key)
+        if not study["platoons"]:  # the hashes of studies without platoons stay as they were
+            del study["platoons"]
         return {"format": FORMAT_VERSION, "study": study, "env": self.resolved_env()}
 
     @property
@@ -416,7 +436,8 @@ class StudyConfig:
         """Build every cell's env config and check what the runs would refuse.
 
         A ConfigError comes before anything runs: the study's size, monitors where the DAF is
-        undefined, dt against the model, and each cell's step count and road table.
+        undefined, dt against the model, and each cell's step count and road table (of each
+        platoon's study too).
         """
         if self.n_crossings > MAX_CROSSINGS:
             fail(
@@ -426,6 +447,7 @@ class StudyConfig:
                 "use fewer profiles, levels, conventions or speeds",
             )
         check_sections(self.base_env(), self.points, self.responses, path)
+        self.platoon_studies()  # each platoon's study is validated as it is built
         model = None
         batch = min(self.profiles, self.chunk_size or 100)
         for conv, _, gd, _, v in self.cells:
@@ -453,66 +475,16 @@ class StudyConfig:
 
     def describe(self) -> str:
         """One line: name, grid size and seeds."""
+        platoons = f"{len(self.platoons)} platoon(s) x " if self.platoons else ""
         return (
-            f"{self.name}: {len(self.levels)} level(s) x {len(self.conventions)} convention(s) "
-            f"x {len(self.speeds)} speed(s) x {self.profiles} profile(s) = "
+            f"{self.name}: {platoons}{len(self.levels)} level(s) x {len(self.conventions)} "
+            f"convention(s) x {len(self.speeds)} speed(s) x {self.profiles} profile(s) = "
             f"{self.n_crossings} crossings, seeds {self.seed}..{self.seed + self.profiles - 1}"
         )
 
 
 #: Keys of the ``[study]`` table.
 STUDY_KEYS: tuple[str, ...] = ("preset", *keys_of(StudyConfig))
-
-
-def _merge_env(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    """Merge env overrides over a base.
-
-    Nested tables (``road``, ``bridge``, ``vehicle`` as dicts) are merged one level deep.
-    """
-    out = copy.deepcopy(dict(base))
-    if not isinstance(over, Mapping):
-        fail("env", over, "expected a table (dict) of vbi/Crossing-v0 keys")
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = {**out[key], **copy.deepcopy(dict(value))}
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def _check_env(env: Mapping[str, Any], path: str) -> dict[str, Any]:
-    """Check the env overrides: known Crossing-v0 keys, minus those the study sets per cell."""
-    defaults = _crossing_defaults()
-    check_keys(env, list(defaults), path)
-    if "dt" in env:  # read by StudyConfig.dt before the cells are validated
-        check_quantity(f"{path}.dt", env["dt"], "dt")
-    for key in _CELL_ENV_KEYS:
-        if key in env:
-            raise ConfigError(
-                f"{path}.{key} = {env[key]!r} is not allowed: the study sets the speed of each "
-                "cell; use study.speeds (m/s, or strings such as '10 km/h')"
-            )
-    for key in _FORBIDDEN_ENV_KEYS:
-        if key in env and env[key] is not None:
-            fail(f"{path}.{key}", env[key], "must not be set in a study (every crossing is run)")
-    road = env.get("road")
-    if road is not None:
-        if not isinstance(road, Mapping):
-            fail(
-                f"{path}.road",
-                road,
-                "must be a table of road template keys (harmonics, band, waviness, "
-                "patch_length); the roughness comes from study.levels",
-            )
-        for key in _CELL_ROAD_KEYS:
-            if key in road:
-                where = "study.conventions" if key == "convention" else "study.levels"
-                raise ConfigError(
-                    f"{path}.road.{key} = {road[key]!r} is not allowed: the study sets it per "
-                    f"cell; use {where}"
-                )
-        check_keys(road, _road_template_keys(), f"{path}.road")
-    return copy.deepcopy(dict(env))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -121,3 +121,54 @@ PRESETS["paper-table3-quick"]["study"].update(
         "each, 10 m/s, paper bridge and truck"
     ),
 )
+
+#: Headways of the platoon preset (m, rear axle to the next front axle): 5 to 30 m, the gaps
+#: truck-platooning studies consider.
+PLATOON_HEADWAYS: tuple[float, ...] = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+#: The quick version's headways (m).
+PLATOON_QUICK_HEADWAYS: tuple[float, ...] = (5.0, 30.0)
+#: Road before the deck in the platoon preset (m): every truck, the lead one too, has crossed
+#: 100 m of the rough road when it arrives, 1.7 decay times of the truck's body bounce
+#: (2.08 Hz at zeta ~ 1.3 %: 1 / (zeta omega) = 5.9 s, 59 m at 10 m/s), so the lead truck does
+#: not arrive unexcited while its followers have been shaken by the road between them.
+PLATOON_APPROACH = 100.0
+#: The platoon preset's rougher road: ISO 8608 class D's geometric mean G_d(n0) (m^3).
+PLATOON_ROUGH_ROAD = 1024e-6
+
+
+def _platoons(headways: tuple[float, ...]) -> list[dict[str, Any]]:
+    """One FOTON truck alone, then two and three of them at each headway (m)."""
+    out: list[dict[str, Any]] = [{"vehicles": ["foton-dumper"]}]
+    for n in (2, 3):
+        out += [{"vehicles": ["foton-dumper"] * n, "headway": h} for h in headways]
+    return out
+
+
+PRESETS["platoon"] = {
+    "study": {
+        "name": "platoon",
+        "description": (
+            "Several trucks on the deck: one FOTON truck alone, then two and three of them in "
+            "one lane at 10 m/s, headways 5, 10, 15, 20, 25, 30 m (rear axle to the next front "
+            "axle), the paper's site road (256e-6 m^3, class C) and class D (1024e-6 m^3), "
+            "100 m of road before the deck, 100 profiles each"
+        ),
+        "levels": [PAPER_SITE_ROAD, PLATOON_ROUGH_ROAD],
+        "conventions": ["iso"],
+        "speeds": [10.0],
+        "profiles": 100,
+        "seed": 0,
+        "platoons": _platoons(PLATOON_HEADWAYS),
+    },
+    "env": {"approach_length": PLATOON_APPROACH},
+}
+PRESETS["platoon-quick"] = copy.deepcopy(PRESETS["platoon"])
+PRESETS["platoon-quick"]["study"].update(
+    name="platoon-quick",
+    profiles=QUICK_PROFILES,
+    platoons=_platoons(PLATOON_QUICK_HEADWAYS),
+    description=(
+        "Quick version of platoon: one truck, two and three trucks at 5 and 30 m, classes C "
+        f"and D, {QUICK_PROFILES} profiles each"
+    ),
+)

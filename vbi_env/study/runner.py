@@ -25,6 +25,7 @@ from vbi_env.study.config import StudyConfig, coerce_config
 from vbi_env.study.distributed import run_chunks
 from vbi_env.study.figures import make_figures
 from vbi_env.study.figures_extra import make_extra_figures
+from vbi_env.study.platoon_report import platoon_result, write_platoon_files
 from vbi_env.study.presets import PAPER_SITE_ROAD
 from vbi_env.study.report import write_report
 from vbi_env.study.result import StudyResult, make_result
@@ -94,10 +95,34 @@ def run_study(
     if config is None and resume and out_path is not None and (out_path / "study.json").exists():
         config = stored_config(out_path)
     cfg = coerce_config(config)
+    if cfg.platoons:
+        args = (resume, workers, scheduler, progress, figures, threads)
+        result = _run_platoons(cfg, out_path, *args)
+        result.elapsed = time.perf_counter() - t0
+        return result
     store = None if out_path is None else ResultsStore(out_path, cfg)
     with contextlib.nullcontext() if store is None else store.locked():
         result = _run(cfg, store, resume, workers, scheduler, progress, figures, threads)
     result.elapsed = time.perf_counter() - t0
+    return result
+
+
+def _run_platoons(cfg, out_path, resume, workers, scheduler, progress, figures, threads):
+    """Run a study of platoons: one study per platoon in ``out/<label>``, then side by side.
+
+    Each platoon's study is a complete study of its own (resumable alone); ``out`` gets
+    ``platoons.csv``, ``report.md`` and the headway figure (:mod:`~vbi_env.study.platoon_report`).
+    """
+    done = []
+    for (label, sub), table in zip(cfg.platoon_studies(), cfg.platoons, strict=True):
+        store = None if out_path is None else ResultsStore(out_path / label, sub)
+        with contextlib.nullcontext() if store is None else store.locked():
+            r = _run(sub, store, resume, workers, scheduler, progress, figures, threads)
+        done.append((label, dict(table), r))
+    result = platoon_result(cfg, done, out=out_path)
+    if out_path is not None:
+        result.files = [f for _, _, r in done for f in r.files]
+        result.files += write_platoon_files(result, out_path, figures)
     return result
 
 
