@@ -3,9 +3,10 @@
 actions). Only two outcomes are allowed: finite results, or a ``ValueError`` naming the field
 (see ``fuzz_support``). ``scripts/fuzz.py`` runs the long version.
 
-The run stops after ``BUDGET_S`` seconds of cases (so CI stays under a minute on a slow
-machine) and must have tried at least ``MIN_CASES``. The solver backend is forced to numpy:
-the optional compiled kernel would add its one-off compile time to a random case.
+A fixed, seeded list of ``N_CASES`` cases runs, the same on every machine: how many run does
+not depend on the machine's speed, and no case has a time limit (a slow valid case is not a
+failure; a hang is pytest-timeout's to stop, not an assertion). The solver backend is forced to
+numpy: the optional compiled kernel would add its one-off compile time to a random case.
 """
 
 from __future__ import annotations
@@ -22,17 +23,20 @@ SEED = 20240611
 N_CASES = 150
 
 
+# a guard against a hang only, not an assertion (measured: 150 cases in about 60 s, the
+# slowest 34 s, on the loaded 2-core machine)
+@pytest.mark.timeout(900)
 def test_fuzz_only_finite_results_or_a_validation_error():
     counts: collections.Counter = collections.Counter()
     failures = []
     t0 = time.perf_counter()
     for case in fuzz_support.cases(N_CASES, SEED, backend="numpy"):
-        outcome = fuzz_support.run_case(case, n_steps=3, time_limit=15.0)
+        outcome = fuzz_support.run_case(case, n_steps=3, time_limit=None)
         counts[("valid" if case.valid else "mutated", outcome.kind)] += 1
         if outcome.kind == "failure":
             failures.append(f"{case.target} {case.mutations}: {outcome.detail}\n  {case.kwargs}")
     total = sum(counts.values())
-    print(f"\nfuzz: {total} cases in {time.perf_counter() - t0:.1f} s: {dict(counts)}")
+    print(f"\nfuzz: {total} cases in {time.perf_counter() - t0:.1f} s: {dict(counts)}")  # info
     assert not failures, "\n".join(failures[:10])
     assert total == N_CASES
     # both kinds of case were exercised, and both allowed outcomes occurred

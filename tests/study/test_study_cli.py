@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -155,8 +156,6 @@ def test_sigkill_mid_study_then_resume_equals_uninterrupted(tmp_path, toml):
     args = [
         "--config",
         str(toml),
-        "--convention",
-        "all",
         "--profiles",
         "4",
         "--chunk-size",
@@ -165,32 +164,42 @@ def test_sigkill_mid_study_then_resume_equals_uninterrupted(tmp_path, toml):
         "--no-progress",
     ]
     killed = tmp_path / "killed"
+    # the CLI in a subprocess whose chunk 3 stalls (after writing its pid to ``stalled``):
+    # the kill lands at a known point, after exactly chunks 0-2 (one row each) were appended,
+    # however fast or slow the machine
+    stall = (
+        "import sys; import vbi_env.study.runner as runner; "
+        "from study_support import compute_or_stall; "
+        f"runner.compute_chunk = lambda spec: compute_or_stall({str(tmp_path)!r}, 3, spec); "
+        "from vbi_env.study.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    env = cli_env()
+    env["PYTHONPATH"] = str(Path(__file__).parent) + os.pathsep + env["PYTHONPATH"]
     proc = subprocess.Popen(
-        [PYTHON, "-m", "vbi_env.study.cli", *args, "--out", str(killed)],
+        [PYTHON, "-c", stall, *args, "--out", str(killed)],
         cwd=tmp_path,
-        env=cli_env(),
+        env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
-    runs = killed / "runs.csv"
-    deadline = time.monotonic() + 120
-    rows = 0
+    marker = tmp_path / "stalled"
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if runs.exists():
-                rows = runs.read_bytes().count(b"\n") - 1
-                if rows >= 3:
-                    break
-            time.sleep(0.005)
-        assert proc.poll() is None, proc.stderr.read().decode()
+        while not marker.exists():  # a condition, not a time: the stall has begun
+            if proc.poll() is not None:
+                pytest.fail(f"the study ended before chunk 3: {proc.stderr.read().decode()}")
+            time.sleep(0.01)
+        assert int(marker.read_text()) == proc.pid
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        proc.wait(timeout=30)
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
         proc.stderr.close()
     assert proc.returncode == -signal.SIGKILL
-    total = 3 * 3 * 4
+    total = 3 * 4  # levels x profiles, one convention
+    runs = killed / "runs.csv"
     done = runs.read_bytes().count(b"\n") - 1
-    assert 3 <= done < total, done  # killed mid-study, finished rows on disk
+    assert done == 3, done  # killed mid-study: chunks 0-2 durably on disk, nothing torn
 
     assert main([*args, "--out", str(killed), "--resume"]) == 0
     fresh = tmp_path / "fresh"
