@@ -1,6 +1,7 @@
 """The optional compiled kernel (numba) against the numpy path."""
 
 import itertools
+import os
 import threading
 
 import numpy as np
@@ -69,6 +70,28 @@ def summary(sim):
     )
 
 
+#: the tests that run a call on two threads: skipped, not silently single-threaded, where the
+#: process may use fewer than two CPUs (or VBI_ENV_KERNEL_THREADS=1)
+two_threads = pytest.mark.skipif(
+    len(os.sched_getaffinity(0)) < 2 or kernels.THREADS < 2,
+    reason=f"needs 2 CPUs and kernel threads: {len(os.sched_getaffinity(0))} CPU(s) for this "
+    f"process, kernels.THREADS = {kernels.THREADS}",
+)
+
+
+def record_threads(monkeypatch) -> set[int]:
+    """The ids of the threads that run kernel blocks from now on (filled as they run)."""
+    seen: set[int] = set()
+    real = kernels._lanes
+
+    def lanes(*args):
+        seen.add(threading.get_ident())
+        return real(*args)
+
+    monkeypatch.setattr(kernels, "_lanes", lanes)
+    return seen
+
+
 def run(backend, *, controlled, steps=(50,) * 12, batch=4, **kw):
     sim = make(backend, controlled=controlled, batch=batch, **kw)
     acc = accelerations(batch)
@@ -118,14 +141,23 @@ def test_kernel_matches_numpy(kw):
     assert_close(run("numpy", **kw), run("numba", **kw))
 
 
+@two_threads
 @pytest.mark.parametrize("batch", [9, 37, 70])
 def test_lock_step_blocks_match_numpy(batch, monkeypatch):
     """Padded wide blocks, several of them (shared by two threads) and one-lane remainders."""
     monkeypatch.setattr(kernels, "THREAD_WORK", 0.0)  # two threads however short the call
     kw = {"controlled": True, "batch": batch, "steps": (50, 50, 13, 50)}
-    assert_close(run("numpy", **kw), run("numba", **kw))
+    ref = run("numpy", **kw)
+    seen = record_threads(monkeypatch)
+    assert_close(ref, run("numba", **kw))
+    # the blocks were shared by two threads where the plan has work for both (9 crossings are
+    # one padded block: one thread)
+    mine, theirs = kernels.split(kernels.plan(batch))
+    assert len(seen) == (2 if mine and theirs else 1)
+    assert batch == 9 or len(seen) == 2
 
 
+@two_threads
 def test_blocks_and_threads_do_not_change_results(monkeypatch):
     """A crossing's arithmetic does not depend on its block, its lane or the thread (one-lane
     blocks are compiled separately: the same to rounding)."""
@@ -134,6 +166,13 @@ def test_blocks_and_threads_do_not_change_results(monkeypatch):
     sims = [make("numba", controlled=True, batch=batch) for _ in range(3)]
     acc = accelerations(batch)
     real = kernels.newmark_kernel
+    real_lanes = kernels._lanes
+    threaded: set[int] = set()
+
+    def lanes(*args):
+        threaded.add(threading.get_ident())
+        return real_lanes(*args)
+
     for k in range(6):
         a = acc * (-1) ** k
         kernels.newmark_kernel = lambda *args: real(*args, threads=1)
@@ -141,9 +180,14 @@ def test_blocks_and_threads_do_not_change_results(monkeypatch):
             sims[0].advance(50, accel=a)
         finally:
             kernels.newmark_kernel = real
-        sims[1].advance(50, accel=a)
+        kernels._lanes = lanes
+        try:
+            sims[1].advance(50, accel=a)
+        finally:
+            kernels._lanes = real_lanes
         for i in range(batch):  # one crossing at a time: one-lane blocks
             sims[2].advance(50, accel=a, rows=[i])
+    assert len(threaded) == 2  # sims[1] ran on two threads, sims[0] on one
     ref = summary(sims[0])
     assert np.array_equal(summary(sims[1]), ref)
     assert_close(summary(sims[2]), ref, rtol=1e-12)
