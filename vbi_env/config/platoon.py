@@ -18,6 +18,7 @@ the core's rigid-body vehicle does not assemble.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -26,7 +27,15 @@ from vbi_env.config.ranges import MAX_AXLES, Range
 from vbi_env.config.vehicle import EngineConfig, VehicleConfig, is_rigid
 from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
-__all__ = ["HEADWAY", "PLATOON_KEYS", "PlatoonConfig", "coerce_platoon", "is_platoon"]
+__all__ = [
+    "HEADWAY",
+    "PLATOON_KEYS",
+    "PlatoonConfig",
+    "check_platoons",
+    "coerce_platoon",
+    "is_platoon",
+    "platoon_label",
+]
 
 #: Accepted headway (rear axle of a vehicle to the front axle of the next, m). The lower end is
 #: two trucks bumper to bumper: a rear overhang of about 1.2 m behind the last axle and a front
@@ -227,3 +236,50 @@ def _headways(headway: Any, n: int, path: str) -> tuple[float, ...]:
             "rear axle to the next front axle",
         )
     return tuple(check(f"{path}[{i}]", v) for i, v in enumerate(headway))
+
+
+def check_platoons(path: str, value: Any) -> tuple[dict[str, Any], ...]:
+    """Check a list of distinct platoon tables (a study's ``platoons``), each by coerce_platoon.
+
+    Parameters
+    ----------
+    path : str
+        Name of the key, for the messages.
+    value : Any
+        A list of platoon tables (a table of one vehicle is that vehicle alone).
+
+    Returns
+    -------
+    tuple of dict
+        The tables, plain (as TOML holds them).
+    """
+    out = []
+    for i, table in enumerate(check_sequence(path, value)):
+        if not (isinstance(table, Mapping) and is_platoon(table)):
+            fail(f"{path}[{i}]", table, "a platoon table {vehicles = [...], headway = [...] (m)}")
+        coerce_platoon(table, f"{path}[{i}]")
+        out.append(copy.deepcopy(dict(table)))
+    labels = [platoon_label(t) for t in out]
+    for i, label in enumerate(labels):
+        if labels.index(label) != i:
+            fail(f"{path}[{i}]", out[i], f"repeats the platoon {label!r}")
+    return tuple(out)
+
+
+def platoon_label(table: Mapping[str, Any]) -> str:
+    """Return a folder-safe label of a platoon table: ``2x-foton-dumper-10m``, ``foton-dumper``.
+
+    The vehicles (``<n>x-<name>`` when they are all the same), then the headways (m).
+    """
+    cfg = coerce_platoon(table, "platoon")
+    members = cfg.vehicles if isinstance(cfg, PlatoonConfig) else (cfg,)
+    names = [v.name for v in members]
+    who = (
+        f"{len(names)}x-{names[0]}" if len(set(names)) == 1 and len(names) > 1 else "+".join(names)
+    )
+    gaps = cfg.headway if isinstance(cfg, PlatoonConfig) else ()
+    if not gaps:
+        return who
+    if len(set(gaps)) == 1:
+        return f"{who}-{gaps[0]:g}m"
+    return f"{who}-{'-'.join(f'{g:g}' for g in gaps)}m"

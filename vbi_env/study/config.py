@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from vbi_env.config.declare import declared, keys_of, param, validate_declared
+from vbi_env.config.platoon import check_platoons, platoon_label
 from vbi_env.core import DtWarning, RoadModel, build_model, plan_crossing
 from vbi_env.core.plan import check_monitors
 from vbi_env.envs.config import CrossingConfig
@@ -53,7 +54,6 @@ from vbi_env.errors import (
     fail,
 )
 from vbi_env.study.env_table import CELL_ROAD_KEYS, check_env, crossing_defaults, merge_env
-from vbi_env.study.platoons import check_platoons, platoon_label
 from vbi_env.study.presets import (
     FIELD_SPEEDS,
     PAPER_LEVELS,
