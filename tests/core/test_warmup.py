@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-import time
+import threading
 
 import pytest
 
@@ -59,12 +59,33 @@ def test_cli_logs_each_variant_and_prints_the_total(capsys, caplog):
 
 
 def test_a_slow_first_call_logs_one_line_a_fast_one_none(monkeypatch, caplog):
-    monkeypatch.setattr(kernels, "COMPILE_NOTICE_AFTER", 0.05)
+    """No wall-clock race: the "compiling" call waits until the notice has been logged (a
+    first call still running when the notice fires), the fast one returns long before its
+    notice is due (COMPILE_NOTICE_AFTER = 1 h)."""
     monkeypatch.setattr(kernels, "_USED", set())
     caplog.set_level(logging.INFO, logger="vbi_env.core.kernels")
-    kernels._first_use(7, 11, lambda: time.sleep(0.5))  # a "compiling" first call
-    kernels._first_use(7, 11, lambda: time.sleep(0.5))  # the same variant again: silent
-    kernels._first_use(5, 11, lambda: None)  # a first call that returns at once: silent
+    logged = threading.Event()
+
+    class Signal(logging.Handler):
+        def emit(self, record):
+            if "compiling" in record.getMessage():
+                logged.set()
+
+    handler = Signal()
+    kernels.log.addHandler(handler)
+    try:
+        monkeypatch.setattr(kernels, "COMPILE_NOTICE_AFTER", 0.0)
+
+        def compiling():  # still running when the notice fires (30 s: a guard, not a limit)
+            assert logged.wait(timeout=30.0), "the compile notice never came"
+
+        kernels._first_use(7, 11, compiling)  # a "compiling" first call
+        logged.clear()
+        kernels._first_use(7, 11, lambda: None)  # the same variant again: no timer at all
+        monkeypatch.setattr(kernels, "COMPILE_NOTICE_AFTER", 3600.0)
+        kernels._first_use(5, 11, lambda: None)  # a first call that returns at once: silent
+    finally:
+        kernels.log.removeHandler(handler)
     notices = [r for r in caplog.records if "compiling" in r.getMessage()]
     assert len(notices) == 1
     assert "7 lane(s) x 11 axle(s)" in notices[0].getMessage()
