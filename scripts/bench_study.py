@@ -18,7 +18,14 @@ median of the per-repetition ratios). Then, unless ``--no-cli``, the wall time o
 command ``vbi-study --preset paper-table3 --out TMP`` in a fresh process (imports, 600
 crossings, CSV files, figures, report) and of the quick study.
 
+``--platoons`` times the ``platoon`` preset's crossings instead (:func:`time_platoons`): each
+platoon's study (one to three FOTON trucks, docs/model.md §10) at ``--platoon-profiles``
+profiles per cell through the study's own path (vector-env rollouts, numpy backend), after a
+one-profile warm-up (model build); the wall time per crossing of each platoon and of the
+preset's mix.
+
     python scripts/bench_study.py [--repeat 5] [--preset paper-table3] [--json out.json]
+    python scripts/bench_study.py --platoons [--platoon-profiles 10] [--json out.json]
 """
 
 from __future__ import annotations
@@ -106,6 +113,64 @@ def time_env_and_core(config: Any, repeat: int = 3, threads: int = 1) -> dict[st
     }
 
 
+def time_platoons(
+    config: Any = "platoon", profiles: int = 10, repeat: int = 1, threads: int = 1
+) -> dict[str, Any]:
+    """Wall time per crossing of each platoon of a study with ``study.platoons``.
+
+    Parameters
+    ----------
+    config : StudyConfig, str, path or dict
+        A study with platoons (default: the ``platoon`` preset).
+    profiles : int
+        Profiles per cell of each timed run (fewer than the preset's: a small, quick sample).
+    repeat : int
+        Repetitions of each run (the best counts).
+    threads : int
+        BLAS threads.
+
+    Returns
+    -------
+    dict
+        ``platoons``: per platoon its label, crossings, best wall time (s) and time per
+        crossing (s); ``per_crossing_s``: the mix's total time over its crossings.
+    """
+    cfg = coerce_config(config)
+    rows = []
+    for label, sub in cfg.platoon_studies():
+        small = sub.replace(profiles=min(profiles, sub.profiles))
+        run_study(small.replace(profiles=1), progress=False, figures=False, threads=threads)
+        best = float("inf")
+        for _ in range(repeat):
+            clear_env_cache()
+            t0 = time.perf_counter()
+            run_study(small, progress=False, figures=False, threads=threads)
+            best = min(best, time.perf_counter() - t0)
+        n = small.n_crossings
+        rows.append({"platoon": label, "crossings": n, "best_s": best, "per_crossing_s": best / n})
+    total_s = sum(r["best_s"] for r in rows)
+    total_n = sum(r["crossings"] for r in rows)
+    return {"platoons": rows, "crossings": total_n, "per_crossing_s": total_s / total_n}
+
+
+def _platoon_main(args) -> dict:
+    cfg = preset(args.platoon_preset)
+    print(f"machine: {machine()}; {load()}")
+    print(f"study: {cfg.describe()}; timed at {args.platoon_profiles} profile(s) per cell")
+    t = time_platoons(cfg, args.platoon_profiles, args.repeat, args.threads)
+    for r in t["platoons"]:
+        print(
+            f"  {r['platoon']:<24} {r['crossings']:4d} crossings {r['best_s']:8.2f} s  "
+            f"{r['per_crossing_s']:.3f} s per crossing"
+        )
+    print(
+        f"{args.platoon_preset}: {t['per_crossing_s']:.3f} s per crossing over the preset's mix "
+        f"({t['crossings']} crossings; the full preset: {cfg.n_crossings})"
+    )
+    print(load())
+    return {"machine": machine(), "study": cfg.describe(), "threads": args.threads, **t}
+
+
 def time_cli(args: list[str], repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
@@ -136,7 +201,16 @@ def main(argv=None) -> dict:
     p.add_argument("--no-cli", action="store_true", help="skip the end-to-end command timings")
     p.add_argument("--cli-repeat", type=int, default=2)
     p.add_argument("--json", help="also write the figures to this JSON file")
+    p.add_argument("--platoons", action="store_true", help="time the platoon preset instead")
+    p.add_argument("--platoon-preset", default="platoon")
+    p.add_argument("--platoon-profiles", type=int, default=10, help="profiles per cell")
     args = p.parse_args(argv)
+    if args.platoons:
+        out = _platoon_main(args)
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(out, fh, indent=2)
+        return out
     cfg = preset(args.preset)
     print(f"machine: {machine()}; {load()}")
     print(f"study: {cfg.describe()}; {len(plan_chunks(cfg))} chunks (vector-env rollouts)")
