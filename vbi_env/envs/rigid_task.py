@@ -28,7 +28,6 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from vbi_env.config import RoadConfig, config_to_dict
 from vbi_env.config.payload import vehicle_with_payload
@@ -45,14 +44,14 @@ from vbi_env.envs.options import OPTION_KEYS, reset_pins
 from vbi_env.envs.rewards import impact_reference, impact_reference_weights
 from vbi_env.envs.rewards_v1 import StepRecord
 from vbi_env.envs.spec import EnvSpec, env_spec
-from vbi_env.envs.task import CrossingGeometry, StepOutput
+from vbi_env.envs.task import StepOutput, TaskFaces
 
 __all__ = ["RigidControlTask"]
 
 _NEVER = np.iinfo(np.int64).max // 4
 
 
-class RigidControlTask:
+class RigidControlTask(TaskFaces):
     """B episodes of a v1 id (see the module docstring).
 
     Parameters
@@ -189,51 +188,9 @@ class RigidControlTask:
 
     # ------------------------------------------------------------------ what policies read
     @property
-    def geometry(self) -> CrossingGeometry:
-        """Where the episodes start and end (m)."""
-        return CrossingGeometry(
-            deck_length=float(self.deck_length),
-            vehicle_length=float(self.exit_position - self.deck_length),
-            start_position=float(self.start_position),
-            exit_position=float(self.exit_position),
-            target_position=self.target_position,
-        )
-
-    @property
     def decisions_per_episode(self) -> None:
         """None: under control the speed decides."""
         return None
-
-    def single_action_space(self) -> spaces.Space:
-        """``Box(-1, 1, (1,))``, float32."""
-        return self.action_map.space()
-
-    def single_observation_space(self) -> spaces.Box:
-        """``Box(-inf, inf, (n_obs,))``, float32."""
-        return spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
-
-    @property
-    def observation_names(self) -> tuple[str, ...]:
-        """Name of each observation entry."""
-        return self.observation_layout.names
-
-    @property
-    def observation_scale(self) -> np.ndarray:
-        """The divisors of the observation entries (SI units of each entry)."""
-        return np.array(self.observation_layout.scale)
-
-    @property
-    def doomed(self) -> np.ndarray:
-        """(B,) bool: rows whose initial state is not finite."""
-        return self.guard.doomed
-
-    def parse_action(self, action: Any) -> np.ndarray:
-        """Validate one action of the single env; returns the (1,) action value."""
-        return self.action_map.parse(action, 1, "action")
-
-    def parse_actions(self, actions: Any) -> np.ndarray:
-        """Validate a batch of actions of the vector env; (B,) action values."""
-        return self.action_map.parse(actions, self.batch, "actions")
 
     # ------------------------------------------------------------------ episode
     def reset(

@@ -130,7 +130,70 @@ class TaskViews:
         return self.task.decisions_per_episode
 
 
-class BatchedTask:
+class TaskFaces:
+    """The spaces, names and action parsing a task shows its envs, from its own attributes.
+
+    Shared by :class:`BatchedTask` (v0) and the v1 scheduler
+    (:class:`~vbi_env.envs.rigid_task.RigidControlTask`), which set ``deck_length``,
+    ``start_position``, ``exit_position`` and ``target_position`` (m), ``action_map``,
+    ``observation_layout``, ``n_obs``, ``guard`` and ``batch``.
+    """
+
+    deck_length: float
+    start_position: float
+    exit_position: float
+    target_position: float | None
+    action_map: ActionMap
+    observation_layout: ObservationLayout
+    n_obs: int
+    batch: int
+    guard: NumericalGuard
+
+    @property
+    def geometry(self) -> CrossingGeometry:
+        """Where the episodes start and end (m)."""
+        return CrossingGeometry(
+            deck_length=float(self.deck_length),
+            vehicle_length=float(self.exit_position - self.deck_length),
+            start_position=float(self.start_position),
+            exit_position=float(self.exit_position),
+            target_position=self.target_position,
+        )
+
+    def single_action_space(self) -> spaces.Space:
+        """Crossing-v0: ``Discrete(1)``; the control tasks: ``Box(-1, 1, (1,))``, float32."""
+        return self.action_map.space()
+
+    def single_observation_space(self) -> spaces.Box:
+        """``Box(-inf, inf, (n_obs,))``, float32."""
+        return spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        """Name of each observation entry (monitor positions in m)."""
+        return self.observation_layout.names
+
+    @property
+    def observation_scale(self) -> np.ndarray:
+        """The divisors of the observation entries (SI units of each entry)."""
+        return np.array(self.observation_layout.scale)
+
+    @property
+    def doomed(self) -> np.ndarray:
+        """(B,) bool: rows whose initial state is not finite (they fail at their first step)."""
+        return self.guard.doomed
+
+    # ------------------------------------------------------------------ actions
+    def parse_action(self, action: Any) -> np.ndarray | None:
+        """Validate one action of the single env; returns the (1,) action value or None."""
+        return self.action_map.parse(action, 1, "action")
+
+    def parse_actions(self, actions: Any) -> np.ndarray | None:
+        """Validate a batch of actions of the vector env; (B,) action values or None."""
+        return self.action_map.parse(actions, self.batch, "actions")
+
+
+class BatchedTask(TaskFaces):
     """B episodes of one environment on one batched :class:`~vbi_env.core.Simulator`.
 
     Parameters
@@ -240,17 +303,6 @@ class BatchedTask:
 
     # ------------------------------------------------------------------ spaces and names
     @property
-    def geometry(self) -> CrossingGeometry:
-        """Where the episodes start and end (m)."""
-        return CrossingGeometry(
-            deck_length=float(self.deck_length),
-            vehicle_length=float(self.exit_position - self.deck_length),
-            start_position=float(self.start_position),
-            exit_position=float(self.exit_position),
-            target_position=self.target_position,
-        )
-
-    @property
     def decisions_per_episode(self) -> int | None:
         """Decision steps of a fixed-speed episode (the last one shortened); None under control.
 
@@ -260,38 +312,7 @@ class BatchedTask:
             return None
         return math.ceil(self.crossing_steps / self.steps_per_decision)
 
-    def single_action_space(self) -> spaces.Space:
-        """Crossing-v0: ``Discrete(1)``; the control tasks: ``Box(-1, 1, (1,))``."""
-        return self.action_map.space()
-
-    def single_observation_space(self) -> spaces.Box:
-        """``Box(-inf, inf, (n_obs,))``, float32."""
-        return spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
-
-    @property
-    def observation_names(self) -> tuple[str, ...]:
-        """Name of each observation entry (monitor positions in m)."""
-        return self.observation_layout.names
-
-    @property
-    def observation_scale(self) -> np.ndarray:
-        """The divisors of the observation entries (SI units of each entry)."""
-        return np.array(self.observation_layout.scale)
-
-    @property
-    def doomed(self) -> np.ndarray:
-        """(B,) bool: rows whose initial state is not finite (they fail at their first step)."""
-        return self.guard.doomed
-
     # ------------------------------------------------------------------ actions
-    def parse_action(self, action: Any) -> np.ndarray | None:
-        """Validate one action of the single env; returns the (1,) action value or None."""
-        return self.action_map.parse(action, 1, "action")
-
-    def parse_actions(self, actions: Any) -> np.ndarray | None:
-        """Validate a batch of actions of the vector env; (B,) action values or None."""
-        return self.action_map.parse(actions, self.batch, "actions")
-
     def command(self, values: np.ndarray | None, speed: np.ndarray):
         """Return the requested and the applied accelerations (m/s², (B,) each).
 
