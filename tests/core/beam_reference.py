@@ -99,36 +99,37 @@ class PinnedChain:
             out[k] = m
         return out if np.ndim(xi) else float(out[0])
 
-    def _rotation_stiffness(self, omega):
-        """Exact dynamic stiffness of the support rotations at circular frequency omega."""
+    def _scaled_determinant(self, f):
+        """det of the rotation dynamic stiffness at frequencies ``f`` (Hz, any shape), times
+        the product of the segments' 1 - cosh(lam) cos(lam) (which clears its poles, the
+        segments' clamped-clamped frequencies) and scaled by the largest EI."""
+        f = np.asarray(f, dtype=float)
+        omega = 2 * np.pi * f[..., None]
         n = len(self.L)
-        K = np.zeros((n + 1, n + 1))
-        for s in range(n):
-            L, EI = self.L[s], self.EI[s]
-            lam = L * (omega**2 * self.m[s] / EI) ** 0.25
-            d = 1 - np.cosh(lam) * np.cos(lam)
-            near = EI / L * lam * (np.sin(lam) * np.cosh(lam) - np.cos(lam) * np.sinh(lam)) / d
-            far = EI / L * lam * (np.sinh(lam) - np.sin(lam)) / d
-            K[s : s + 2, s : s + 2] += [[near, far], [far, near]]
-        return K
+        lam = self.L * (omega**2 * self.m / self.EI) ** 0.25  # (..., n)
+        d = 1 - np.cosh(lam) * np.cos(lam)
+        near = self.EI / self.L * lam * (np.sin(lam) * np.cosh(lam) - np.cos(lam) * np.sinh(lam))
+        far = self.EI / self.L * lam * (np.sinh(lam) - np.sin(lam))
+        K = np.zeros((*f.shape, n + 1, n + 1))
+        for s in range(n):  # each segment's exact 2 x 2 block (times its d)
+            others = np.prod(np.delete(d, s, axis=-1), axis=-1)
+            K[..., s, s] += near[..., s] * others
+            K[..., s + 1, s + 1] += near[..., s] * others
+            K[..., s, s + 1] += far[..., s] * others
+            K[..., s + 1, s] += far[..., s] * others
+        # det(K_exact) prod(d) = det(K_exact prod(d)) / prod(d)^n
+        return np.linalg.det(K / self.EI.max()) / np.prod(d, axis=-1) ** n
 
-    def frequencies(self, n_freq, f_max, df=0.01):
-        """The first ``n_freq`` natural frequencies (Hz) below ``f_max``: the roots of the
-        rotation dynamic-stiffness determinant, cleared of its poles (the clamped-clamped
-        frequencies of the segments, where 1 - cosh cos vanishes)."""
-
-        def g(f):
-            omega = 2 * np.pi * f
-            lam = self.L * (omega**2 * self.m / self.EI) ** 0.25
-            poles = np.prod(1 - np.cosh(lam) * np.cos(lam))
-            # scaled so that the determinant stays of order one
-            return np.linalg.det(self._rotation_stiffness(omega) / self.EI.max()) * poles
-
+    def frequencies(self, n_freq, f_max, df=0.005):
+        """The first ``n_freq`` natural frequencies (Hz) below ``f_max``: the sign changes of
+        :meth:`_scaled_determinant` on a ``df`` grid, each polished by Brent's method."""
         grid = np.arange(df, f_max, df)
-        vals = np.array([g(f) for f in grid])
+        vals = self._scaled_determinant(grid)
         roots = []
         for k in np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:])):
-            roots.append(brentq(g, grid[k], grid[k + 1], xtol=1e-12, rtol=1e-14))
+            roots.append(
+                brentq(self._scaled_determinant, grid[k], grid[k + 1], xtol=1e-12, rtol=1e-14)
+            )
             if len(roots) == n_freq:
                 break
         return np.array(roots)
