@@ -85,7 +85,7 @@ def _fig_convergence(view: Any, path: Path) -> Path:
             ax.errorbar(
                 [len(x) * 1.03],
                 [series[-1]],
-                yerr=[[series[-1] - lo], [hi - series[-1]]],
+                yerr=[[max(series[-1] - lo, 0.0)], [max(hi - series[-1], 0.0)]],
                 fmt="none",
                 ecolor=colour,
                 capsize=3,
@@ -179,7 +179,10 @@ def _fig_sections(result: Any, path: Path) -> Path:
             ax.errorbar(
                 x + 0.06 * (k - 2.5),
                 rows["mean"],
-                yerr=[rows["mean"] - rows.mean_lo, rows.mean_hi - rows["mean"]],
+                yerr=[
+                    np.maximum(rows["mean"] - rows.mean_lo, 0.0),
+                    np.maximum(rows.mean_hi - rows["mean"], 0.0),
+                ],
                 fmt="o-",
                 ms=3,
                 lw=0.8,
