@@ -42,7 +42,7 @@ from vbi_env.config.declare import (
     validate_declared,
 )
 from vbi_env.config.platoon import PlatoonConfig, coerce_platoon, is_platoon
-from vbi_env.config.rigid_vehicle import is_rigid
+from vbi_env.config.rigid_vehicle import RigidVehicleConfig, is_rigid
 from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
 __all__ = [
@@ -81,23 +81,46 @@ def _table(cls: type):
     return lambda path, value: cls.coerce(value)
 
 
-def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | PlatoonConfig:
-    """Check the ``vehicle`` key: an independent-axle vehicle, or a platoon of them.
+def _crossing_vehicle(path: str, value: Any) -> VehicleConfig | RigidVehicleConfig | PlatoonConfig:
+    """Check the ``vehicle`` key of ``vbi/Crossing-v0``: one vehicle of any kind, or a platoon.
 
-    The envs' observation layout and load transfer are those of independent axles; a
-    rigid-body vehicle is refused with a pointer to where it runs. A platoon table
-    (``{"vehicles": [...], "headway": [...]}``, docs/model.md §10) is checked by
-    :func:`~vbi_env.config.platoon.coerce_platoon`.
+    An independent-axle vehicle (:class:`~vbi_env.config.VehicleConfig`), a rigid-body one (a
+    table with a ``body`` key or such a preset, :class:`~vbi_env.config.rigid_vehicle.
+    RigidVehicleConfig`, docs/model.md §6) at the env's fixed speed, or a platoon table
+    (``{"vehicles": [...], "headway": [...]}``, docs/model.md §10) checked by
+    :func:`~vbi_env.config.platoon.coerce_platoon`. The same vehicles as
+    :func:`vbi_env.simulate`.
+    """
+    if is_platoon(value):
+        return coerce_platoon(value, "vehicle")
+    if isinstance(value, RigidVehicleConfig):
+        return value
+    if value is not None and not isinstance(value, VehicleConfig) and is_rigid(value):
+        return RigidVehicleConfig.coerce(value)
+    return VehicleConfig.coerce(value)
+
+
+def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | PlatoonConfig:
+    """Check the ``vehicle`` key of the v0 control tasks: an independent-axle vehicle.
+
+    Their action map and ``info["load_transfer"]`` use the quasi-static load transfer of
+    independent axles; a rigid-body vehicle is refused with a pointer to the v1 ids, which
+    drive one through its actuator. A platoon is checked here and refused by the task's
+    rules (one acceleration command for several trucks is not modelled).
     """
     if is_platoon(value):
         return coerce_platoon(value, "vehicle")
     if value is not None and not isinstance(value, VehicleConfig) and is_rigid(value):
         name = value if isinstance(value, str) else "a table with a 'body' key"
+        if isinstance(value, RigidVehicleConfig):
+            name = value.name
         fail(
             path,
             name,
-            "a rigid-body vehicle: vbi_env.simulate runs it; these env ids take "
-            "independent-axle vehicles (e.g. 'foton-dumper')",
+            "a rigid-body vehicle: the v0 control tasks take independent-axle vehicles (e.g. "
+            "'foton-dumper'), their quasi-static load transfer is that of independent axles; "
+            "vbi/SpeedControl-v1 and vbi/Braking-v1 drive rigid-body vehicles, and "
+            "vbi/Crossing-v0 and vbi_env.simulate run them at a fixed speed",
         )
     return VehicleConfig.coerce(value)
 
@@ -128,13 +151,14 @@ class CrossingConfig:
         allowed="a bridge preset name, a table or a BridgeConfig",
         dataclass_default=False,
     )
-    vehicle: VehicleConfig = param(
+    vehicle: VehicleConfig | RigidVehicleConfig | PlatoonConfig = param(
         presets.DEFAULT_VEHICLE,
-        doc="preset name, table of vehicle keys or VehicleConfig",
+        doc="preset name, table of vehicle keys, VehicleConfig or RigidVehicleConfig",
         kind="rule",
-        check=_independent_axle_vehicle,
-        allowed="an independent-axle vehicle: a preset name, a table or a VehicleConfig; "
-        "Crossing-v0: a platoon table {vehicles = [...], headway = [...] (m)} too",
+        check=_crossing_vehicle,
+        allowed="a vehicle preset name, a table or a config: independent-axle or rigid-body "
+        "(a table with 'body', e.g. 'two-axle-truck'); a platoon table "
+        "{vehicles = [...], headway = [...] (m)} of independent-axle vehicles",
         dataclass_default=False,
     )
     road: RoadConfig = param(
@@ -271,6 +295,15 @@ class _ControlConfig(CrossingConfig):
 
     controlled: ClassVar[bool] = True
 
+    vehicle: VehicleConfig = inherit(
+        CrossingConfig,
+        "vehicle",
+        doc="preset name, table of vehicle keys or VehicleConfig",
+        check=_independent_axle_vehicle,
+        allowed="an independent-axle vehicle: a preset name, a table or a VehicleConfig "
+        "(rigid-body vehicles: the v1 ids)",
+        dataclass_default=False,
+    )
     road: RoadConfig = inherit(CrossingConfig, "road", default="A", dataclass_default=False)
     speed: float | None = inherit(CrossingConfig, "speed", default=None, dataclass_default=False)
     initial_speed_range: tuple[float, float] = param(

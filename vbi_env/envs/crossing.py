@@ -11,7 +11,11 @@ __all__ = ["CrossingEnv", "CrossingTask", "CrossingVectorEnv"]
 
 
 class CrossingTask(BatchedTask):
-    """The fixed-speed crossing: the defaults of :class:`~vbi_env.envs.task.BatchedTask`."""
+    """The fixed-speed crossing: the defaults of :class:`~vbi_env.envs.task.BatchedTask`.
+
+    Its vehicle may be a rigid-body one (docs/model.md §6); the observation names its DOFs
+    as the v1 full observation does (:func:`~vbi_env.envs.observation.vehicle_dof_names`).
+    """
 
     config_class = CrossingConfig
 
@@ -30,8 +34,10 @@ class CrossingEnv(VBIEnv):
     **Observation**: float32 ``Box(-inf, inf, (2 n_mon + 2 n_v + 2,))``: deck deflection at
     the ``n_mon`` monitored points / ``deflection_scale``, their deflection rates /
     (``deflection_scale`` 2 pi f1), the ``n_v`` vehicle DOF displacements / 0.01 m and
-    velocities / 0.1 m/s (per axle: body, then axle mass), the front-axle position / deck
-    length and the speed / 10 m/s (:mod:`vbi_env.envs.observation`). ``deflection_scale`` is the
+    velocities / 0.1 m/s (per axle: body, then axle mass; a rigid-body vehicle: body bounce,
+    body pitch (rad, / 0.01 rad and 0.1 rad/s), a trailer's pitch, then the axle hops), the
+    front-axle position / deck length and the speed / 10 m/s
+    (:mod:`vbi_env.envs.observation`). ``deflection_scale`` is the
     largest static deflection at the monitored points along the path (15.2 mm by default).
     ``observation_names`` names every entry.
 
@@ -50,7 +56,8 @@ class CrossingEnv(VBIEnv):
     these are the crossing's final values.
 
     **Config** (``gymnasium.make`` keywords; :meth:`default_config` lists the defaults):
-    ``bridge``, ``vehicle``, ``road``, ``speed`` (m/s, 10), ``approach_length`` (m, 0),
+    ``bridge``, ``vehicle`` (independent-axle or rigid-body, or a platoon of independent-axle
+    vehicles), ``road``, ``speed`` (m/s, 10), ``approach_length`` (m, 0),
     ``tail_time`` (s, 0), ``monitor`` (m), ``decision_interval`` (s, 0.1, a multiple of
     ``dt``), ``max_episode_time`` (s, None) and the solver keys ``dt``, ``integrator``,
     ``modes``, ``modal_cutoff``, ``static_correction``, ``interaction``, ``initial_state``,

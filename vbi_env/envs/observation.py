@@ -15,7 +15,12 @@ speed                              1       ``SPEED_SCALE`` = 10 m/s
 =================================  ======  ========================================================
 
 Deflections are positive downward; vehicle DOFs (per axle: body, then axle mass unless the axle
-is a sprung mass bearing on the deck) are upward from static equilibrium, in metres.
+is a sprung mass bearing on the deck) are upward from static equilibrium, in metres. A
+rigid-body vehicle (docs/model.md §6; ``vbi/Crossing-v0`` only) has the DOFs of the v1 full
+observation (:mod:`vbi_env.envs.observation_v1`; :func:`vehicle_dof_names`): body bounce (m),
+body pitch (rad, nose up), the trailer's pitch (rad) if it has one, then each axle's hop (m);
+bounce and hop are divided by 0.01 m, the pitches by 0.01 rad, their rates by 0.1 m/s and
+0.1 rad/s.
 
 Every env has an :class:`ObservationLayout` (``env.observation_layout``; through the SB3
 adapter ``venv.get_attr("observation_layout")[0]``): a policy reads the position and the speed
@@ -29,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from vbi_env.core import RigidBodyVehicle
 from vbi_env.errors import ConfigError
 
 __all__ = [
@@ -38,6 +44,7 @@ __all__ = [
     "ObservationLayout",
     "observation_layout",
     "static_reference",
+    "vehicle_dof_names",
 ]
 
 #: Scale of the vehicle DOF displacements in the observation (m).
@@ -163,6 +170,34 @@ def static_reference(model, x_start: float, x_end: float, spacing: float = 0.01)
     return out
 
 
+def vehicle_dof_names(vehicle) -> list[str]:
+    """Name the vehicle's DOFs, in the core's order.
+
+    Parameters
+    ----------
+    vehicle : vbi_env.core.Vehicle or vbi_env.core.RigidBodyVehicle
+        The core's vehicle.
+
+    Returns
+    -------
+    list of str
+        An independent-axle vehicle: per axle ``body<i>``, then ``axle<i>`` unless the axle
+        is a sprung mass bearing on the deck (m). A rigid-body vehicle (docs/model.md §6):
+        ``body_bounce`` (m), ``body_pitch`` (rad, nose up), ``trailer_pitch`` (rad) if it has
+        a semitrailer, then ``axle<i>_hop`` (m) per axle; the v1 full observation's names.
+    """
+    if isinstance(vehicle, RigidBodyVehicle):
+        pitches = vehicle.n_dofs - vehicle.n_axles - 1  # the body's, and a trailer's
+        names = ["body_bounce", "body_pitch"] + (["trailer_pitch"] if pitches == 2 else [])
+        return names + [f"axle{i}_hop" for i in range(1, vehicle.n_axles + 1)]
+    names = []
+    for i, axle in enumerate(vehicle.config.axles, start=1):
+        names.append(f"body{i}")
+        if not axle.degenerate:
+            names.append(f"axle{i}")
+    return names
+
+
 def observation_layout(model, deflection_scale: float) -> ObservationLayout:
     """Lay out the observation of a model (see the module docstring).
 
@@ -196,11 +231,7 @@ def observation_layout(model, deflection_scale: float) -> ObservationLayout:
     )
     names = [f"deflection@{x:.3f}m" for x in model.monitor]
     names += [f"deflection_rate@{x:.3f}m" for x in model.monitor]
-    dofs = []
-    for i, axle in enumerate(model.vehicle.config.axles, start=1):
-        dofs.append(f"body{i}")
-        if not axle.degenerate:
-            dofs.append(f"axle{i}")
+    dofs = vehicle_dof_names(model.vehicle)
     names += [f"{d}_displacement" for d in dofs]
     names += [f"{d}_velocity" for d in dofs]
     names += ["position", "speed"]

@@ -15,6 +15,7 @@ from typing import Any
 from vbi_env.config import RoadConfig, check_quantity
 from vbi_env.config.declare import keys_of
 from vbi_env.config.platoon import is_platoon
+from vbi_env.config.rigid_vehicle import is_rigid
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.errors import ConfigError, check_keys, fail
 
@@ -40,19 +41,32 @@ def road_template_keys() -> list[str]:
 def merge_env(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     """Merge env overrides over a base.
 
-    Nested tables (``road``, ``bridge``, ``vehicle`` as dicts) are merged one level deep.
+    Nested tables (``road``, ``bridge``, ``vehicle`` as dicts) are merged one level deep; a
+    vehicle of another kind (a platoon, a rigid-body vehicle over an independent-axle one or
+    the reverse, docs/model.md §6) replaces the base's.
     """
     out = copy.deepcopy(dict(base))
     if not isinstance(over, Mapping):
         fail("env", over, "expected a table (dict) of vbi/Crossing-v0 keys")
     for key, value in over.items():
-        if is_platoon(value) or is_platoon(out.get(key)):  # a platoon replaces a vehicle
+        if key == "vehicle" and _other_kind(out.get(key), value):
             out[key] = copy.deepcopy(value)
         elif isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
             out[key] = {**out[key], **copy.deepcopy(dict(value))}
         else:
             out[key] = copy.deepcopy(value)
     return out
+
+
+def _other_kind(base: Any, over: Any) -> bool:
+    """Tell whether vehicle setting ``over`` is of another kind than ``base`` (or a platoon).
+
+    The kinds: a platoon, a rigid-body vehicle, an independent-axle vehicle; ``None`` (the
+    default truck) is an independent-axle one.
+    """
+    if is_platoon(over) or is_platoon(base):
+        return True
+    return base is not None and is_rigid(base, "env.vehicle") != is_rigid(over, "env.vehicle")
 
 
 def check_env(env: Mapping[str, Any], path: str) -> dict[str, Any]:
