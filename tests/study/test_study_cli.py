@@ -184,7 +184,8 @@ def test_sigkill_mid_study_then_resume_equals_uninterrupted(tmp_path, toml):
     )
     marker = tmp_path / "stalled"
     try:
-        while not marker.exists():  # a condition, not a time: the stall has begun
+        # a condition, not a time: the stall has begun once its pid line is written whole
+        while not (marker.exists() and marker.read_text().endswith("\n")):
             if proc.poll() is not None:
                 pytest.fail(f"the study ended before chunk 3: {proc.stderr.read().decode()}")
             time.sleep(0.01)

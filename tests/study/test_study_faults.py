@@ -53,9 +53,11 @@ def _same_results(a: Path, b: Path) -> None:
         )
 
 
-def _wait_for(path: Path, timeout: float) -> None:
+def _wait_for(path: Path, timeout: float, whole_line: bool = False) -> None:
+    """Wait until ``path`` exists (``whole_line``: and holds a whole line: its writer may
+    still be writing it)."""
     end = time.monotonic() + timeout
-    while not path.exists():
+    while not (path.exists() and (not whole_line or path.read_text().endswith("\n"))):
         if time.monotonic() > end:
             raise TimeoutError(f"{path} did not appear within {timeout} s")
         time.sleep(0.02)
@@ -77,8 +79,7 @@ def test_killed_worker_leaves_every_crossing_exactly_once(tmp_path, monkeypatch)
     killed: list[int] = []
 
     def kill_the_stalled_worker() -> None:
-        _wait_for(marker, 60.0)
-        time.sleep(0.05)  # the pid is written before the sleep starts
+        _wait_for(marker, 60.0, whole_line=True)  # written before the stall's sleep starts
         pid = int(marker.read_text())
         os.kill(pid, signal.SIGKILL)
         killed.append(pid)
