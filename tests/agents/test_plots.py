@@ -44,10 +44,7 @@ def test_daf_against_travel_time(tmp_path):
     assert png_size(path) == (round(6.2 * 110), round(4.8 * 110))  # one panel, figsize x dpi
     # the rule-based marker is matplotlib's first colour (tab:blue, #1f77b4)
     assert coloured_pixels(path, (0x1F / 255, 0x77 / 255, 0xB4 / 255)) > 50
-    # two tasks: two panels side by side
-    two = tmp_path / "two.png"
-    plot_daf_vs_time(two, rows, [*sweep, {**sweep[0], "task": "speed-control"}])
-    assert png_size(two) == (round(2 * 6.2 * 110), round(4.8 * 110))
+    # (one panel per task: test_pareto_v1 draws two)
 
 
 def test_pareto_v1(tmp_path):
