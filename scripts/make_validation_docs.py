@@ -179,8 +179,10 @@ def section_fryba(doc: Doc) -> None:
     doc.add(
         "Undamped simply supported beam, one constant force, speed parameter α = v / (2 f₁ L); "
         "DAF = max midspan deflection while the force is on the beam / (P L³ / 48 EI). "
-        "Reference: `vbi_env/data/fryba_moving_force.csv`; independent modal series "
-        "(200 modes) computed in the test; vbi_env: full FE, `interaction=False`, dt = L/v/4000. "
+        "Reference: `vbi_env/data/fryba_moving_force.csv`, computed (not transcribed from a "
+        "publication) by Frýba's exact modal series with 200 modes, rounded to 4 decimals; the "
+        "test recomputes that series and checks the published single-mode maximum (1.743 at "
+        "α ≈ 0.62, Frýba 1972); vbi_env: full FE, `interaction=False`, dt = L/v/4000. "
         "Acceptance: within 0.5 %."
     )
     doc.add(
@@ -193,7 +195,7 @@ def section_fryba(doc: Doc) -> None:
     al = np.linspace(0.02, 1.1, 80)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(al, [modal_series_daf(a, 100, 8001) for a in al], "-", label="modal series")
-    ax.plot(ref.alpha, ref.daf, "o", label="reference table")
+    ax.plot(ref.alpha, ref.daf, "o", label="reference table (computed, 200 modes)")
     ax.plot(ref.alpha, ours, "x", ms=9, label="vbi_env FE")
     ax.set(xlabel="α = v / (2 f₁ L)", ylabel="DAF", title="Moving force on a simply supported beam")
     ax.grid(alpha=0.3)
