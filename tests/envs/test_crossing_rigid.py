@@ -181,3 +181,18 @@ def test_v0_control_tasks_refuse_rigid_vehicles_pointing_to_v1(env_id, vehicle):
 def test_a_platoon_of_rigid_vehicles_stays_refused():
     with pytest.raises(ConfigError, match="vehicle"):
         gym.make(CROSSING_ID, vehicle={"vehicles": ["foton-dumper-rigid", "foton-dumper"]})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"initial_state": "logic-control"}, r"vbi/Crossing-v0\.initial_state = 'logic-control'"),
+        ({"vehicle": {"preset": "two-axle-truck", "engine": {}}}, "unknown key 'engine'"),
+        ({"vehicle": {"preset": "two-axle-truck", "body": {"mass": 1e4}}}, r"vehicle\.body"),
+    ],
+    ids=["logic-control", "engine", "body"],
+)
+def test_bad_rigid_vehicle_input_is_refused_at_make(kwargs, match):
+    # refused when the env is made, before any simulator exists
+    with pytest.raises(ConfigError, match=match):
+        gym.make(CROSSING_ID, **{**RIGID, **kwargs})

@@ -236,7 +236,8 @@ class CrossingConfig:
         """Check the cross-field rules (``out``: the checked values, ``data``: as given).
 
         ``decision_interval`` must be a whole number of steps of dt; the control tasks drive
-        one vehicle (no platoon).
+        one vehicle (no platoon); a rigid-body vehicle enters the deck at equilibrium (the
+        logic-control entry is for independent axles).
         """
         if cls.controlled and isinstance(out["vehicle"], PlatoonConfig):
             fail(
@@ -244,6 +245,14 @@ class CrossingConfig:
                 {"vehicles": [v.name for v in out["vehicle"].vehicles]},
                 "one vehicle: a platoon runs in vbi/Crossing-v0 and vbi_env.simulate (one "
                 "acceleration command for several trucks is not modelled)",
+            )
+        rigid = isinstance(out["vehicle"], RigidVehicleConfig)
+        if rigid and out["solver"].initial_state == "logic-control":
+            fail(
+                f"{path}.initial_state",
+                data["initial_state"],
+                "must be 'equilibrium' for a rigid-body vehicle: the paper's logic-control "
+                "entry is defined for independent axles",
             )
         interval, dt = out["decision_interval"], out["solver"].dt
         steps = round(interval / dt)
