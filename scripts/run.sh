@@ -15,17 +15,19 @@ if [ -z "${VIRTUAL_ENV:-}" ]; then
   # shellcheck disable=SC1091
   . .venv/bin/activate
 fi
-if ! python -c "import vbi_env, torch, stable_baselines3, dask.distributed, pytest" >/dev/null 2>&1; then
+if ! python -c "import vbi_env, torch, stable_baselines3, dask.distributed, pytest, xdist" >/dev/null 2>&1; then
   python -m pip install --quiet --upgrade pip
   python -m pip install --quiet "torch==2.13.0"
   python -m pip install --quiet -e ".[all]"
 fi
-# compile the kernel variants once (numba's cache; about a second when they are already there)
+# compile the kernel variants once, two side by side (numba's cache; a few seconds when they
+# are already there)
 if python -c "import numba" >/dev/null 2>&1; then
-  python -m vbi_env.warmup
+  python -m vbi_env.warmup --jobs 2
 fi
 case "$job" in
   study) exec vbi-study --preset paper-table3 --quick --out results/quick "$@" ;;
-  test) exec python -m pytest -q "$@" ;;
+  # the suite on every CPU (pytest-xdist), each test file on one worker
+  test) exec python -m pytest -q -n auto --dist loadfile "$@" ;;
   *) echo "usage: bash scripts/run.sh [study|test] [extra args]" >&2; exit 2 ;;
 esac
