@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from vbi_env.core.response import vehicle_accelerations
-from vbi_env.envs.observation import SPEED_SCALE, ObservationLayout
+from vbi_env.envs.observation import SPEED_SCALE, ObservationLayout, vehicle_dof_names
 
 __all__ = [
     "ACCELERATION_SCALE",
@@ -89,10 +89,9 @@ def _blocks(sizes: list[tuple[str, int]]) -> tuple[tuple[str, int, int], ...]:
 def _vehicle_names(vehicle) -> tuple[list[str], list[float], list[float]]:
     """DOF names and their displacement and velocity scales of a rigid-body vehicle."""
     nb = vehicle.n_dofs - vehicle.n_axles
-    names = ["body_bounce", "body_pitch"] + (["trailer_pitch"] if nb == 3 else [])
+    names = vehicle_dof_names(vehicle)
     disp = [BOUNCE_SCALE] + [PITCH_SCALE] * (nb - 1)
     rate = [BOUNCE_RATE_SCALE] + [PITCH_RATE_SCALE] * (nb - 1)
-    names += [f"axle{i}_hop" for i in range(1, vehicle.n_axles + 1)]
     disp += [HOP_SCALE] * vehicle.n_axles
     rate += [HOP_RATE_SCALE] * vehicle.n_axles
     return names, disp, rate
