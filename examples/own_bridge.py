@@ -291,10 +291,10 @@ def compare_vehicle_models(
 ) -> pd.DataFrame:
     """The library's rigid-body truck against its independent-axle form, on the same roads.
 
-    ``vbi/Crossing-v0`` (and so the study) takes independent-axle vehicles only;
-    :func:`vbi_env.simulate` runs rigid-body ones too. Both trucks cross the same road profiles
-    (seeds 0 .. profiles - 1) on the numpy backend; 1+IM of deflection and bending moment at
-    the bridge's standard sections.
+    The study of this example uses the independent-axle form; ``vbi/Crossing-v0`` (and so the
+    study) and :func:`vbi_env.simulate` run the rigid-body truck as well. Both trucks cross
+    the same road profiles (seeds 0 .. profiles - 1) on the numpy backend; 1+IM of deflection
+    and bending moment at the bridge's standard sections.
 
     Parameters
     ----------
