@@ -18,6 +18,11 @@ median of the per-repetition ratios). Then, unless ``--no-cli``, the wall time o
 command ``vbi-study --preset paper-table3 --out TMP`` in a fresh process (imports, 600
 crossings, CSV files, figures, report) and of the quick study.
 
+``--responses`` times the study with every response (deflection and bending moment at the
+standard sections, ``responses = ["deflection", "moment"]``) against the deflection-only study
+(the primary point), same crossings, both through :func:`~vbi_env.study.run_study`
+(:func:`time_responses`; issue target: all <= 1.5x deflection-only).
+
 ``--platoons`` times the ``platoon`` preset's crossings instead (:func:`time_platoons`): each
 platoon's study (one to three FOTON trucks, docs/model.md §10) at ``--platoon-profiles``
 profiles per cell through the study's own path (vector-env rollouts, numpy backend), after a
@@ -25,6 +30,7 @@ one-profile warm-up (model build); the wall time per crossing of each platoon an
 preset's mix.
 
     python scripts/bench_study.py [--repeat 5] [--preset paper-table3] [--json out.json]
+    python scripts/bench_study.py --responses [--repeat 5] [--preset paper-table3]
     python scripts/bench_study.py --platoons [--platoon-profiles 10] [--json out.json]
 """
 
@@ -153,6 +159,71 @@ def time_platoons(
     return {"platoons": rows, "crossings": total_n, "per_crossing_s": total_s / total_n}
 
 
+def time_responses(config: Any, repeat: int = 3, threads: int = 1) -> dict[str, Any]:
+    """Wall times of a study with every response against the deflection-only study.
+
+    Both run the same crossings through :func:`~vbi_env.study.run_study` (env cache cleared
+    before each, figures off), alternating which goes first, ``repeat`` times each.
+
+    Returns
+    -------
+    dict
+        ``deflection_s`` and ``all_s`` (s, per repetition), their best, the ratio of the bests
+        and the median of the per-repetition ratios (all / deflection-only), ``crossings``,
+        the number of summary rows of each.
+    """
+    cfg = coerce_config(config)
+    variants = {
+        "deflection": cfg.replace(responses=("deflection",)),
+        "all": cfg.replace(responses=("deflection", "moment")),
+    }
+    rows = {}
+
+    def run(name: str) -> float:
+        clear_env_cache()
+        t0 = time.perf_counter()
+        res = run_study(variants[name], progress=False, figures=False, threads=threads)
+        rows[name] = len(res.summary)
+        return time.perf_counter() - t0
+
+    for v in variants.values():  # warm-up: models, kernels
+        run_study(v.replace(profiles=min(2, v.profiles)), progress=False, figures=False)
+    times: dict[str, list[float]] = {"deflection": [], "all": []}
+    for rep in range(repeat):
+        for name in ("deflection", "all") if rep % 2 == 0 else ("all", "deflection"):
+            times[name].append(run(name))
+    ratios = [a / d for a, d in zip(times["all"], times["deflection"], strict=True)]
+    return {
+        "crossings": cfg.n_crossings,
+        "deflection_s": times["deflection"],
+        "all_s": times["all"],
+        "deflection_best_s": min(times["deflection"]),
+        "all_best_s": min(times["all"]),
+        "all_over_deflection_best": min(times["all"]) / min(times["deflection"]),
+        "all_over_deflection_median": statistics.median(ratios),
+        "summary_rows": rows,
+    }
+
+
+def _responses_main(args) -> dict:
+    cfg = preset(args.preset)
+    print(f"machine: {machine()}; {load()}")
+    print(f"study: {cfg.describe()}")
+    t = time_responses(cfg, args.repeat, args.threads)
+    for rep, (d, a) in enumerate(zip(t["deflection_s"], t["all_s"], strict=True)):
+        print(
+            f"  rep {rep}: deflection only {d:6.3f} s, all responses {a:6.3f} s, ratio {a / d:.3f}"
+        )
+    print(
+        f"all responses / deflection only ({t['crossings']} crossings; summary rows "
+        f"{t['summary_rows']['all']} against {t['summary_rows']['deflection']}): "
+        f"{t['all_over_deflection_best']:.3f} (best / best), "
+        f"{t['all_over_deflection_median']:.3f} (median of ratios)  (target <= 1.5)"
+    )
+    print(load())
+    return {"machine": machine(), "study": cfg.describe(), "threads": args.threads, **t}
+
+
 def _platoon_main(args) -> dict:
     cfg = preset(args.platoon_preset)
     print(f"machine: {machine()}; {load()}")
@@ -202,11 +273,14 @@ def main(argv=None) -> dict:
     p.add_argument("--cli-repeat", type=int, default=2)
     p.add_argument("--json", help="also write the figures to this JSON file")
     p.add_argument("--platoons", action="store_true", help="time the platoon preset instead")
+    p.add_argument(
+        "--responses", action="store_true", help="time every response against deflection only"
+    )
     p.add_argument("--platoon-preset", default="platoon")
     p.add_argument("--platoon-profiles", type=int, default=10, help="profiles per cell")
     args = p.parse_args(argv)
-    if args.platoons:
-        out = _platoon_main(args)
+    if args.platoons or args.responses:
+        out = _platoon_main(args) if args.platoons else _responses_main(args)
         if args.json:
             with open(args.json, "w") as fh:
                 json.dump(out, fh, indent=2)
