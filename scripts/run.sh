@@ -2,6 +2,7 @@
 # One-command set-up and run for vbi_env.
 #   bash scripts/run.sh study   # install (if needed) and run the impact-factor study, quick preset
 #   bash scripts/run.sh test    # install (if needed) and run the test suite
+#   bash scripts/run.sh coverage  # the suite with a coverage report of vbi_env and agents
 # Uses the active virtual environment, or creates ./.venv. torch is installed first with the
 # pinned CPU build (pip install torch==2.13.0) so that stable-baselines3 does not pull a CUDA one.
 set -euo pipefail
@@ -29,5 +30,8 @@ case "$job" in
   study) exec vbi-study --preset paper-table3 --quick --out results/quick "$@" ;;
   # the suite on every CPU (pytest-xdist), each test file on one worker
   test) exec python -m pytest -q -n auto --dist loadfile "$@" ;;
-  *) echo "usage: bash scripts/run.sh [study|test] [extra args]" >&2; exit 2 ;;
+  coverage)
+    exec python -m pytest -q -n auto --dist loadfile --cov=vbi_env --cov=agents \
+      --cov-report=term-missing:skip-covered "$@" ;;
+  *) echo "usage: bash scripts/run.sh [study|test|coverage] [extra args]" >&2; exit 2 ;;
 esac
