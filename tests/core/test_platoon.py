@@ -174,3 +174,31 @@ def test_vehicle_class_accepts_the_platoon_config():
     v = Vehicle(cfg)
     assert v.n_axles == 6 and v.config is cfg
     assert v.wheelbase == build_vehicle(DUMPER).wheelbase
+
+
+def test_a_list_of_vehicles_with_headway_is_the_platoon_table():
+    """``simulate(vehicle=[v1, v2], headway=[h])`` runs the same platoon as the table form."""
+    simulate = vbi_env.simulate
+    kwargs = {"road": "B", "speed": 12.0, "seeds": [3], "record": (), "backend": "numpy"}
+    listed = simulate(vehicle=["foton-dumper", "foton-dumper"], headway=[12.0], **kwargs)
+    table = {"vehicles": ["foton-dumper", "foton-dumper"], "headway": [12.0]}
+    tabled = simulate(vehicle=table, **kwargs)
+    np.testing.assert_array_equal(listed.daf, tabled.daf)
+    np.testing.assert_array_equal(listed.axle_vehicle, [0, 0, 0, 1, 1, 1])
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "headway", "match"),
+    [
+        ("foton-dumper", [10.0], "headway = \\[10.0\\] is not allowed: only with a list"),
+        (
+            {"vehicles": ["foton-dumper", "foton-dumper"], "headway": [10.0]},
+            10.0,
+            "headway = 10.0 is not allowed: only with a list",
+        ),
+        (["foton-dumper", "foton-dumper"], None, "several vehicles are a table"),
+    ],
+)
+def test_headway_beside_anything_but_a_list_is_refused(vehicle, headway, match):
+    with pytest.raises(ConfigError, match=match):
+        vbi_env.simulate(vehicle=vehicle, headway=headway, seeds=[0], record=(), backend="numpy")

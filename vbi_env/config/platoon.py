@@ -35,6 +35,7 @@ __all__ = [
     "coerce_platoon",
     "is_platoon",
     "platoon_label",
+    "with_headway",
 ]
 
 #: Accepted headway (rear axle of a vehicle to the front axle of the next, m). The lower end is
@@ -49,6 +50,26 @@ PLATOON_KEYS = ("vehicles", "headway")
 def is_platoon(data: Any) -> bool:
     """Tell whether a vehicle setting is a platoon (a table with ``vehicles``, or its config)."""
     return isinstance(data, PlatoonConfig) or (isinstance(data, Mapping) and "vehicles" in data)
+
+
+def with_headway(vehicle: Any, headway: Any, path: str = "headway") -> Any:
+    """Return the vehicle setting of a list of vehicles and its headways: the platoon table.
+
+    ``vehicle=[v1, v2, ...]`` with ``headway=[h1, ...]`` (m) is the same as
+    ``vehicle={"vehicles": [v1, v2, ...], "headway": [h1, ...]}``; with ``headway=None`` the
+    setting is returned unchanged (a list is then refused where it is checked). A headway
+    beside anything but a list of vehicles raises ConfigError naming ``path``.
+    """
+    if headway is None:
+        return vehicle
+    if isinstance(vehicle, list | tuple):
+        return {"vehicles": list(vehicle), "headway": headway}
+    fail(
+        path,
+        headway,
+        "only with a list of vehicles (vehicle=[v1, v2, ...]); a platoon table carries its "
+        "own 'headway'",
+    )
 
 
 @dataclass(frozen=True)

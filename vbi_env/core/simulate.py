@@ -34,6 +34,7 @@ from vbi_env.config import (
     check_keys,
     check_sequence,
 )
+from vbi_env.config.platoon import with_headway
 from vbi_env.core.plan import build_model, check_monitors, plan_crossing
 from vbi_env.core.response import RECORDABLE, vehicle_accelerations
 from vbi_env.core.road import RoadModel, RoadProfile
@@ -260,6 +261,7 @@ def simulate(
     road=None,
     speed: float = 10.0,
     *,
+    headway=None,
     seeds=None,
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
@@ -282,9 +284,14 @@ def simulate(
         :class:`~vbi_env.core.RoadModel` too. ``vehicle`` may be a platoon, several
         independent-axle vehicles in one lane at one speed: ``{"vehicles": [v1, v2, ...],
         "headway": [h1, ...]}`` with the gaps h (m) from the rear axle of each vehicle to the
-        front axle of the next (docs/model.md §10, :mod:`vbi_env.config.platoon`).
+        front axle of the next (docs/model.md §10, :mod:`vbi_env.config.platoon`), or a list
+        ``[v1, v2, ...]`` with ``headway``.
     speed : float
         Constant speed (m/s).
+    headway : float or sequence of float, optional
+        With a list of vehicles: the n - 1 gaps (m, one number: every gap), rear axle to the
+        next front axle; ``vehicle=[v1, v2], headway=[h]`` is the platoon table
+        ``{"vehicles": [v1, v2], "headway": [h]}``.
     seeds : int or sequence of int, optional
         Each seed s draws its road from ``numpy.random.default_rng(s)`` (default:
         ``seeds=0``), one crossing per seed.
@@ -332,6 +339,7 @@ def simulate(
     check_keys(solver, [*_SOLVER_KEYS, *_SIMULATE_ARGS], "simulate")  # typos of any argument
     if blas_threads is not None:
         blas_threads = check_int("blas_threads", blas_threads, low=1)
+    vehicle = with_headway(vehicle, headway)
     with blas_limit(blas_threads):
         return _simulate(
             bridge,
