@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
 
 import vbi_env  # noqa: F401  (registers the env ids)
 from vbi_env.envs.spec import CONTROL_IDS, ENV_IDS, ENV_SPECS
@@ -57,3 +60,16 @@ def assert_info_equal(a: dict, b: dict, exact: bool = True, rtol: float = 0.0) -
             assert np.array_equal(va, vb), (key, va, vb)
         else:
             np.testing.assert_allclose(va, vb, rtol=rtol, atol=1e-12, err_msg=key)
+
+
+def check_env_and_renders(env_id: str, monkeypatch, **config: Any) -> None:
+    """Run Gymnasium's env checker on ``gym.make(env_id, **config)``, every render mode included.
+
+    Without a display ("human" warns and shows nothing) the warning is expected.
+    """
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make(env_id, **config)
+    with pytest.warns(UserWarning, match="needs a display"):
+        check_env(env.unwrapped)
+    env.close()

@@ -10,8 +10,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from envs_support import FAST, UNBOUNDED_BOX
-from gymnasium.utils.env_checker import check_env
+from envs_support import FAST, UNBOUNDED_BOX, check_env_and_renders
 
 import vbi_env
 from vbi_env.config import ConfigError
@@ -153,13 +152,7 @@ def test_vector_env_of_a_rigid_vehicle_equals_simulate_seed_for_seed():
 
 
 def test_gymnasium_check_env_passes_on_a_rigid_vehicle(monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    env = gym.make(CROSSING_ID, **RIGID)
-    # renders every declared mode too ("human" warns without a display and shows nothing)
-    with pytest.warns(UserWarning, match="needs a display"):
-        check_env(env.unwrapped)
-    env.close()
+    check_env_and_renders(CROSSING_ID, monkeypatch, **RIGID)
 
 
 @pytest.mark.parametrize("env_id", [SPEED_CONTROL_ID, BRAKING_ID])

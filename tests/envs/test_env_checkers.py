@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import pytest
-from envs_support import FAST, IDS, UNBOUNDED_BOX
+from envs_support import FAST, IDS, UNBOUNDED_BOX, check_env_and_renders
 from gymnasium.utils.env_checker import check_env
 
 pytestmark = pytest.mark.filterwarnings(UNBOUNDED_BOX)
@@ -12,13 +12,7 @@ pytestmark = pytest.mark.filterwarnings(UNBOUNDED_BOX)
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_check_env(env_id, monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    env = gym.make(env_id, **FAST)
-    # renders every declared mode too ("human" warns without a display and shows nothing)
-    with pytest.warns(UserWarning, match="needs a display"):
-        check_env(env.unwrapped)
-    env.close()
+    check_env_and_renders(env_id, monkeypatch, **FAST)
 
 
 @pytest.mark.parametrize("env_id", IDS)
