@@ -400,6 +400,15 @@ def _levels(texts: Sequence[str] | None) -> list[Any] | None:
     return out
 
 
+def _show(shown: pd.DataFrame, table: pd.DataFrame, out: str | None, name: str) -> None:
+    """Print ``shown`` (4 decimals) and write ``table`` as ``out/name`` where ``out`` is given."""
+    with pd.option_context("display.width", 160, "display.max_rows", 500):
+        print(shown.round(4).to_string(index=False))
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        table.to_csv(Path(out) / name, index=False)
+
+
 def main(argv: Sequence[str] | None = None) -> Any:
     """Run the study (or the damping comparison) and print its table.
 
@@ -431,11 +440,7 @@ def main(argv: Sequence[str] | None = None) -> Any:
             f"1+IM of {LIBRARY_TRUCK}: independent axles against the rigid body, level "
             f"{levels[0]}, {speed:g} m/s, {profiles} profiles:"
         )
-        with pd.option_context("display.width", 160, "display.max_rows", 500):
-            print(table.round(4).to_string(index=False))
-        if args.out is not None:
-            Path(args.out).mkdir(parents=True, exist_ok=True)
-            table.to_csv(Path(args.out) / "vehicle_comparison.csv", index=False)
+        _show(table, table, args.out, "vehicle_comparison.csv")
         return table
     if args.study is None:
         config = study_config(link_slab=args.link_slab)
@@ -453,11 +458,7 @@ def main(argv: Sequence[str] | None = None) -> Any:
         modes = list(config.resolved_env()["bridge"]["damping"]["modes"])
         print(f"1+IM, Rayleigh 2.7 % on modes {modes} (a) and {args.compare_damping} (b):")
         shown = table.assign(gd=table.gd * 1e6).rename(columns={"gd": "S_r 1e-6 m3"})
-        with pd.option_context("display.width", 160, "display.max_rows", 500):
-            print(shown.round(4).to_string(index=False))
-        if args.out is not None:
-            Path(args.out).mkdir(parents=True, exist_ok=True)
-            table.to_csv(Path(args.out) / "damping_comparison.csv", index=False)
+        _show(shown, table, args.out, "damping_comparison.csv")
         return table
     result = run_study(config, out=args.out, progress=False, figures=not args.no_figures)
     print(result.table())
