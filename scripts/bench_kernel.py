@@ -5,6 +5,7 @@
     python scripts/bench_kernel.py --compile        # first-call compile time (empty cache)
     python scripts/bench_kernel.py --cores          # can two threads share vector work here?
     python scripts/bench_kernel.py --vehicle foton-dumper foton-dumper-rigid   # side by side
+    python scripts/bench_kernel.py --library        # each rigid-body preset against its twin
 
 For each vehicle (``--vehicle``, presets; default the paper's truck) and batch: a controlled
 :class:`~vbi_env.core.Simulator` (class C road, the default bridge, ``backend="numba"``), its
@@ -16,6 +17,11 @@ the envs use (``Simulator(moments=False)``), the kernel on ``kernels.THREADS`` t
 wall time; forced, whatever :data:`~vbi_env.core.kernels.THREAD_WORK` says) and the whole
 ``Simulator.advance``. The machine may be shared: the load average is printed with the
 figures, and the best of ``--repeat`` runs of ``--calls`` calls is taken.
+
+``--library`` times every rigid-body preset of the vehicle library beside its independent-axle
+twin (:func:`independent_twin`: the same axles, spacing and static axle loads, each axle's
+share of the body carried by its own body mass), row after row in one command, and prints the
+rigid-body vehicle's cost per crossing-step as a ratio of its twin's.
 
 ``--cores`` measures what a second thread adds on this machine, apart from the kernel: the
 speed-up of two threads over one on two equal pieces of (a) throughput-bound vector code
@@ -36,9 +42,40 @@ import time
 import numpy as np
 from bench_support import load, machine
 
+from vbi_env import build_vehicle, presets
 from vbi_env.core import build_road, kernels
+from vbi_env.core.constants import GRAVITY
 from vbi_env.core.plan import build_model
 from vbi_env.core.simulator import Simulator
+
+
+def independent_twin(preset: str) -> dict:
+    """An independent-axle vehicle with the axles, spacing and static loads of a rigid one.
+
+    Each axle keeps its mass, suspension and tyre; its body mass is its static axle load over g
+    less the axle mass, so that both vehicles load the deck alike. Used to compare the kernel's
+    cost per crossing-step of a rigid-body vehicle with that of independent axles (issue: within
+    1.2x for the same number of axles).
+    """
+    rigid = presets.VEHICLE_PRESETS[preset]
+    loads = build_vehicle(preset).static_axle_loads  # N, front to rear
+    axles = []
+    for axle, axle_load in zip(rigid["axles"], loads, strict=True):
+        axles.append(
+            {
+                "body_mass": float(axle_load) / GRAVITY - axle["axle_mass"],
+                "axle_mass": axle["axle_mass"],
+                "suspension_stiffness": axle["suspension_stiffness"],
+                "suspension_damping": axle["suspension_damping"],
+                "tyre_stiffness": axle["tyre_stiffness"],
+                "tyre_damping": axle["tyre_damping"],
+            }
+        )
+    return {
+        "name": f"{preset} (independent)",
+        "axles": axles,
+        "axle_spacing": rigid["axle_spacing"],
+    }
 
 
 def make_sim(
@@ -149,6 +186,42 @@ def core_scaling(repeat: int) -> None:
         )
 
 
+def time_row(veh, B: int, args) -> tuple[float, ...]:
+    """Time one vehicle (a preset name or a table) at batch B; print and return its row.
+
+    Returns the seconds per crossing-step: the kernel on one thread (wall, thread CPU), with
+    the deflection-only outputs, on the kernel's threads, and the whole ``Simulator.advance``.
+    """
+    sim = make_sim(B, modes=args.modes, vehicle=veh)
+    call = kernel_call(sim, args.steps)
+    cs = B * args.steps
+    w1, c1 = best(
+        lambda call=call: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
+    )
+    lean = make_sim(B, modes=args.modes, moments=False, vehicle=veh)
+    call_d = kernel_call(lean, args.steps)
+    wd, _ = best(
+        lambda call=call_d: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
+    )
+    limit, kernels.THREAD_WORK = kernels.THREAD_WORK, 0.0
+    try:
+        wt, _ = best(lambda call=call: kernels.newmark_kernel(*call), args.calls, args.repeat)
+    finally:
+        kernels.THREAD_WORK = limit
+    acc = np.zeros(B)
+    sim = make_sim(B, modes=args.modes, vehicle=veh)
+    wa, _ = best(
+        lambda sim=sim, acc=acc: sim.advance(args.steps, accel=acc), args.calls, args.repeat
+    )
+    label = veh if isinstance(veh, str) else veh.get("name", "table")
+    print(
+        f"{label:31s} {B:6d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wd / cs * 1e9:17.0f} "
+        f"{wt / cs * 1e9:15.0f} {wa / cs * 1e9:15.0f}",
+        flush=True,
+    )
+    return tuple(x / cs for x in (w1, c1, wd, wt, wa))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--batch", type=int, nargs="+", default=[1, 64])
@@ -157,6 +230,11 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=7)
     p.add_argument("--modes", type=int, default=None, help="bridge modes (default: auto)")
     p.add_argument("--vehicle", nargs="+", default=["foton-dumper"], help="vehicle presets to time")
+    p.add_argument(
+        "--library",
+        action="store_true",
+        help="every rigid-body preset against its independent-axle twin, with ratios",
+    )
     p.add_argument("--compile", action="store_true", help="time compilation instead")
     p.add_argument("--cores", action="store_true", help="two-thread speed-ups of this machine")
     args = p.parse_args(argv)
@@ -168,36 +246,25 @@ def main(argv=None) -> int:
         core_scaling(args.repeat)
         return 0
     head = (
-        "vehicle                 batch   1 thread: wall  (cpu)   deflection only   threads: wall"
-        "   advance: wall   [ns/crossing-step]"
+        "vehicle                          batch   1 thread: wall  (cpu)   deflection only"
+        "   threads: wall   advance: wall   [ns/crossing-step]"
     )
     print(head)
-    for B, veh in ((B, veh) for B in args.batch for veh in args.vehicle):
-        sim = make_sim(B, modes=args.modes, vehicle=veh)
-        call = kernel_call(sim, args.steps)
-        cs = B * args.steps
-        w1, c1 = best(
-            lambda call=call: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
-        )
-        lean = make_sim(B, modes=args.modes, moments=False, vehicle=veh)
-        call_d = kernel_call(lean, args.steps)
-        wd, _ = best(
-            lambda call=call_d: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
-        )
-        limit, kernels.THREAD_WORK = kernels.THREAD_WORK, 0.0
-        try:
-            wt, _ = best(lambda call=call: kernels.newmark_kernel(*call), args.calls, args.repeat)
-        finally:
-            kernels.THREAD_WORK = limit
-        acc = np.zeros(B)
-        sim = make_sim(B, modes=args.modes, vehicle=veh)
-        wa, _ = best(
-            lambda sim=sim, acc=acc: sim.advance(args.steps, accel=acc), args.calls, args.repeat
-        )
-        print(
-            f"{veh:22s} {B:6d} {w1 / cs * 1e9:16.0f} {c1 / cs * 1e9:6.0f} {wd / cs * 1e9:17.0f} "
-            f"{wt / cs * 1e9:15.0f} {wa / cs * 1e9:15.0f}"
-        )
+    if args.library:
+        rigid = [k for k, v in presets.VEHICLE_PRESETS.items() if "body" in v]
+        ratios = []
+        for B in args.batch:
+            for name in rigid:
+                twin = time_row(independent_twin(name), B, args)
+                own = time_row(name, B, args)
+                ratios.append((name, B, own[0] / twin[0], own[2] / twin[2], own[4] / twin[4]))
+        print("rigid-body preset against its independent-axle twin (ratio of ns/crossing-step):")
+        print("preset                  batch   kernel 1 thread   deflection only   advance")
+        for name, B, r1, rd, ra in ratios:
+            print(f"{name:22s} {B:6d} {r1:17.2f} {rd:17.2f} {ra:9.2f}")
+    else:
+        for B, veh in ((B, veh) for B in args.batch for veh in args.vehicle):
+            time_row(veh, B, args)
     print(load())
     return 0
 

@@ -100,20 +100,33 @@ def test_rigid_truck_daf_converges_in_dt_and_mesh():
 
 
 @pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")
-@pytest.mark.parametrize("name", ["two-axle-truck", "hs20-44"])
-def test_kernel_matches_numpy_for_rigid_and_articulated_vehicles(name):
+# batch 5: one-lane blocks; 9: one padded block of kernels.LANES lanes (the vector envs' path).
+# The dense maps are padded to kernels._dense_width_of(n) slots: 8 of 8 (two axles), 12 of
+# 10 and 12 of 12 (three), 16 of 16 (five: the 2 n + 6 bound, below the workspace's 4 n)
+@pytest.mark.parametrize(
+    ("name", "batch"),
+    [
+        ("two-axle-truck", 5),
+        ("hs20-44", 5),
+        ("foton-dumper-rigid", 9),
+        ("five-axle-semitrailer", 5),
+    ],
+)
+def test_kernel_matches_numpy_for_rigid_and_articulated_vehicles(name, batch):
     rm = build_road("C")
     out = {}
     for backend in ("numpy", "numba"):
         model = build_model(None, name, {"backend": backend})
-        sim = Simulator(model, rm, 5, x_min=-80.0, x_max=200.0, controlled=True)
+        sim = Simulator(model, rm, batch, x_min=-80.0, x_max=200.0, controlled=True)
         assert type(sim.backend).__name__ == (
             "KernelBackend" if backend == "numba" else "NumpyBackend"
         )
         sim.reset(
-            [rm.sample(np.random.default_rng(s)) for s in range(5)], -20.0, [10, 12, 14, 16, 20]
+            [rm.sample(np.random.default_rng(s)) for s in range(batch)],
+            -20.0,
+            np.linspace(10.0, 20.0, batch),
         )
-        accel = np.array([-2.0, -1.0, 0.0, 0.5, -3.0])
+        accel = np.resize([-2.0, -1.0, 0.0, 0.5, -3.0], batch)
         sim.advance(1500, accel=accel)
         sim.advance(1500, accel=-accel)
         out[backend] = sim

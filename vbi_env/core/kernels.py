@@ -27,7 +27,8 @@ Precomputed per model (:func:`model_arrays`): the per-mode products of ``bridge_
 the contact coefficients, the element table in polynomial form, and the vehicle's per-axle
 blocks (the axles are independent, so the vehicle matrices are block diagonal), or for a
 rigid-body vehicle (docs/model.md §6), whose bodies couple its axles, the dense vehicle maps
-(arrays over its 2 nv state slots, :func:`_dense_vehicle`). The
+(arrays over its 2 nv state slots, :func:`_dense_vehicle`, zero padded to
+:func:`_dense_width_of` slots, so that their loops have compile-time trip counts). The
 ``(I - E G)`` system is solved by elimination without pivoting: its matrix is the identity
 plus a few per cent on the diagonal (tyre stiffness and damping against the unsprung mass
 over dt) and far smaller bridge terms off it, i.e. strongly diagonally dominant.
@@ -183,10 +184,19 @@ def _element_polynomials(model) -> np.ndarray:
     )
 
 
-def _padded(a: np.ndarray, width: int) -> np.ndarray:
-    """Return the rows of ``a`` zero padded to ``width`` columns, flat (row-major)."""
-    out = np.zeros((a.shape[0], width))
-    out[:, : a.shape[1]] = a
+def _dense_width_of(n: int) -> int:
+    """Slots of the dense vehicle maps of an n-axle rigid-body vehicle, padded (a constant).
+
+    A rigid-body vehicle has 2 nv <= 2 (n + 3) state slots (n axles, a body's bounce and pitch,
+    an articulated trailer's pitch); the workspace holds 4 n (the per-axle blocks' four slots).
+    """
+    return min(4 * n, 2 * n + 6)
+
+
+def _padded_block(a: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """Return ``a`` zero padded to ``rows`` x ``cols``, flat (row-major)."""
+    out = np.zeros((rows, cols))
+    out[: a.shape[0], : a.shape[1]] = a
     return out.ravel()
 
 
@@ -205,13 +215,15 @@ def model_arrays(model, moments: bool = True) -> tuple | None:
     if rigid:
         dphi, dgam, dgv, dcz, dby, dbt, dbf = _dense_vehicle(model)
         S = dense_slots = dphi.shape[0]
-        S4 = (S + 3) // 4 * 4  # whole passes of four slots, zero padded (<= 4 n rows of ZS)
-        dphi, dby = _padded(dphi, S4), _padded(dby, S4)
-        dgam, dgv, dbt, dbf = (
-            np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (dgam, dgv, dbt, dbf)
-        )
-        if 4 * n < S:  # pragma: no cover - 2 nv <= 4 n for every rigid-body vehicle
+        NS = _dense_width_of(n)
+        if S > NS:  # pragma: no cover - 2 nv <= 2 n + 6 for every rigid-body vehicle
             return None
+        # the slots padded with zero rows and columns to NS: the kernel's loops over slots
+        # then have a compile-time trip count
+        dphi = _padded_block(dphi, NS, NS)
+        dgam, dgv = _padded_block(dgam, NS, n), _padded_block(dgv, NS, n)
+        dby = _padded_block(dby, n, NS)
+        dbt, dbf = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (dbt, dbf))
         idx = np.full((n, 4), -1, dtype=np.int64)  # slot r = 4 i + s holds vehicle state r
         for r in range(S):
             idx[r // 4, r % 4] = r
@@ -300,6 +312,10 @@ def _njit(**kw):
         return fn
 
     return deco
+
+
+#: :func:`_dense_width_of` inside the kernel (the axle count is a compile-time constant there)
+_dense_width = _njit(inline="always")(_dense_width_of)
 
 
 @_njit(inline="always")
@@ -921,64 +937,35 @@ def _start_dense(lay, n, nl, S, dgv, AB):
 
 
 @_njit(inline="always")
-def _dense_rows(nl, NP, out, first, coeff, base, in0, AB):
-    """Set AB[out] (=, or += unless ``first``) to the sum of coeff[base + q] * AB[in0 + q], q < 4.
-
-    Over the lanes: four input rows and one output row per pass, the coefficients read before
-    it, so that the pass vectorises with few run-time alias checks (as the per-axle blocks).
-    """
-    p0 = coeff[base]
-    p1 = coeff[base + 1]
-    p2 = coeff[base + 2]
-    p3 = coeff[base + 3]
-    if first:
-        for ln in range(nl):
-            AB[out * NP + ln] = (
-                p0 * AB[in0 * NP + ln]
-                + p1 * AB[(in0 + 1) * NP + ln]
-                + p2 * AB[(in0 + 2) * NP + ln]
-                + p3 * AB[(in0 + 3) * NP + ln]
-            )
-    else:
-        for ln in range(nl):
-            AB[out * NP + ln] += (
-                p0 * AB[in0 * NP + ln]
-                + p1 * AB[(in0 + 1) * NP + ln]
-                + p2 * AB[(in0 + 2) * NP + ln]
-                + p3 * AB[(in0 + 3) * NP + ln]
-            )
-
-
-@_njit(inline="always")
 def _vehicle_solve_dense(
-    lay, n, nl, S, S4, dphi, dgam, dgv, dcz_t, dby, dbt, dbf, a0_t, kc_t, cc_t, W_t, tl, AB
+    lay, n, nl, S, dphi, dgam, dgv, dcz_t, dby, dbt, dbf, a0_t, kc_t, cc_t, W_t, tl, AB
 ):
     """Solve the vehicle step as :func:`_vehicle_solve`, for a dense vehicle block.
 
     A dense block is a rigid-body vehicle's: the vehicle predictor w = Phi_v s + Gamma_v
-    (f_{j-1} + f_j) + G_v T_{j-1} over all S = 2 nv slots, the contact forces T_j, the states
-    s_j = w + G_v T_j and the body accelerations above the axles. The products run in passes of
-    four input rows (the slots padded to S4, a multiple of 4, with zero coefficients) into one
-    output row; zero coefficients of the force inputs (known-force channels other than the
-    acceleration) are skipped.
+    (f_{j-1} + f_j) + G_v T_{j-1} over its S = 2 nv state slots, the contact forces T_j, the
+    states s_j = w + G_v T_j and the body accelerations above the axles. The maps are padded
+    with zeros to :func:`_dense_width_of` slots (:func:`model_arrays`), so that every loop
+    over slots has a compile-time trip count: they unroll, each output row is one pass over
+    the lanes with its coefficients in registers, and the row offsets are constants, which
+    lets LLVM prove the rows of a pass independent and vectorise it (with a run-time slot
+    count the offsets are run-time values, the alias checks exceed LLVM's budget and the
+    passes stay scalar: 3-4x
+    slower).
     """
     NP = nl + ROW_PAD
     _, _, TF, LD, RR, RDR, RHS, CMIN, FVB, FVN, BY, BYM, ZS, ZW, EG, MAT, _ = lay[0]
     nv = S // 2
-    for r in range(S):
-        for cb in range(0, S4, 4):
-            _dense_rows(nl, NP, ZW + r, cb == 0, dphi, S4 * r + cb, ZS + cb, AB)
-        for f in range(n):
-            g = dgam[n * r + f]
-            if g != 0.0:
-                for ln in range(nl):
-                    AB[(ZW + r) * NP + ln] += g * (
-                        AB[(FVB + f) * NP + ln] + AB[(FVN + f) * NP + ln]
-                    )
-            g = dgv[n * r + f]
-            if g != 0.0:
-                for ln in range(nl):
-                    AB[(ZW + r) * NP + ln] += g * AB[(TF + f) * NP + ln]
+    NS = _dense_width(n)
+    for r in range(NS):
+        for ln in range(nl):
+            acc = 0.0
+            for c in range(NS):
+                acc += dphi[NS * r + c] * AB[(ZS + c) * NP + ln]
+            for f in range(n):
+                acc += dgam[n * r + f] * (AB[(FVB + f) * NP + ln] + AB[(FVN + f) * NP + ln])
+                acc += dgv[n * r + f] * AB[(TF + f) * NP + ln]
+            AB[(ZW + r) * NP + ln] = acc
     for ln in range(nl):  # axles inside: their loop unrolls and the tuple indices are constants
         for i in range(n):
             c = dcz_t[i]
@@ -1022,28 +1009,22 @@ def _vehicle_solve_dense(
             AB[(CMIN + i) * NP + ln] = (
                 comp if comp < AB[(CMIN + i) * NP + ln] else AB[(CMIN + i) * NP + ln]
             )
-    for r in range(S):
+    for r in range(NS):
         for ln in range(nl):
-            AB[(ZS + r) * NP + ln] = AB[(ZW + r) * NP + ln]
-        for i in range(n):
-            g = dgv[n * r + i]
-            if g != 0.0:
-                for ln in range(nl):
-                    AB[(ZS + r) * NP + ln] += g * AB[(TF + i) * NP + ln]
+            acc = AB[(ZW + r) * NP + ln]
+            for i in range(n):
+                acc += dgv[n * r + i] * AB[(TF + i) * NP + ln]
+            AB[(ZS + r) * NP + ln] = acc
     for a in range(n):
-        for cb in range(0, S4, 4):
-            _dense_rows(nl, NP, BY + a, cb == 0, dby, S4 * a + cb, ZS + cb, AB)
-        for i in range(n):
-            g = dbt[n * a + i]
-            if g != 0.0:
-                for ln in range(nl):
-                    AB[(BY + a) * NP + ln] += g * AB[(TF + i) * NP + ln]
-            g = dbf[n * a + i]
-            if g != 0.0:
-                for ln in range(nl):
-                    AB[(BY + a) * NP + ln] += g * AB[(FVN + i) * NP + ln]
         for ln in range(nl):
-            ay = abs(AB[(BY + a) * NP + ln])
+            acc = 0.0
+            for c in range(NS):
+                acc += dby[NS * a + c] * AB[(ZS + c) * NP + ln]
+            for i in range(n):
+                acc += dbt[n * a + i] * AB[(TF + i) * NP + ln]
+                acc += dbf[n * a + i] * AB[(FVN + i) * NP + ln]
+            AB[(BY + a) * NP + ln] = acc
+            ay = abs(acc)
             AB[(BYM + a) * NP + ln] = (
                 ay if ay > AB[(BYM + a) * NP + ln] else AB[(BYM + a) * NP + ln]
             )
@@ -1218,8 +1199,6 @@ def _lanes(
             if ea_t[i] != 0.0:
                 engine = True
         lay = (_a_rows(n), _i_rows(n), _m_cf(n))  # workspace row offsets, passed to the passes
-        # a dense (rigid-body) vehicle's S_dense state slots, padded to whole passes of four
-        S4 = (S_dense + 3) // 4 * 4
         ab = lay[0]
         TF, CMIN, FVB, FVN, BYM, ZS, ZW, FA = (
             ab[2],
@@ -1331,7 +1310,6 @@ def _lanes(
                     n,
                     nl,
                     S_dense,
-                    S4,
                     dphi,
                     dgam,
                     dgv,
