@@ -124,7 +124,15 @@ def test_suite_v1_quick_end_to_end(tmp_path, monkeypatch, capsys):
     assert "Per road class" in capsys.readouterr().out
 
 
-def test_run_suite_rows_per_condition(monkeypatch):
+def test_run_suite_rows_per_condition(braking_refs, monkeypatch):
+    # the references of this task and budget are the module fixture's (computed once:
+    # ``references`` is deterministic, and its results are the tests above's)
+    real = bench_v1.references
+
+    def known(task, budget, **kw):
+        return braking_refs if (task, budget) == ("braking", TINY) else real(task, budget, **kw)
+
+    monkeypatch.setattr(bench_v1, "references", known)
     rows, _, record = run_suite(["braking"], {"hold": bench_v1.hold}, budget=TINY)
     keys = {(r["observation"], r["policy"], r["road"]) for r in rows}
     for obs in ("full", "onboard"):

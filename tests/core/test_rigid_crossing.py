@@ -65,11 +65,14 @@ def test_two_axle_rigid_truck_daf_against_an_independent_modal_solution():
         [M_BODY * (WHEELBASE - CG) / WHEELBASE + MA[0], M_BODY * CG / WHEELBASE + MA[1]]
     )
     offsets = np.array([0.0, WHEELBASE])
+    # 4 modes (half the CPU time of 6): the reference moves by 1.2e-5 in the DAF and 1.0e-4
+    # of the peak in the history from 6 modes; measured errors of the model against it: 1.7e-4
+    # (DAF) and 5.3e-4 (history), asserted 2e-3
     ref = crossing(
         L=L,
         EI=E * INERTIA,
         mass_per_length=RHO * A,
-        n_modes=6,
+        n_modes=4,
         M=M,
         K=K,
         C=C,

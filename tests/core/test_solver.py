@@ -77,9 +77,13 @@ def test_batch_equals_one_at_a_time():
 
 
 def test_results_do_not_depend_on_chunking():
-    a = vbi_env.simulate(road="C", seeds=[0, 1], record=("deflection",), chunk_steps=256)
-    for c in (1, 37, 5000):
-        b = vbi_env.simulate(road="C", seeds=[0, 1], record=("deflection",), chunk_steps=c)
+    # dt 2 ms (2 563 steps, 18 per period of the fastest road excitation): half the one-step
+    # chunks' Python calls of the default dt, the same claim; 2 000 = one long chunk and a
+    # short remainder
+    case = {"road": "C", "seeds": [0, 1], "record": ("deflection",), "dt": 2e-3}
+    a = vbi_env.simulate(**case, chunk_steps=256)
+    for c in (1, 37, 2000):
+        b = vbi_env.simulate(**case, chunk_steps=c)
         assert np.array_equal(a.daf, b.daf)
         assert np.array_equal(a.deflection, b.deflection)
 

@@ -91,25 +91,27 @@ def test_static_reference_and_amplification_against_the_independent_modal_soluti
 @pytest.mark.slow
 def test_newmark_and_rk_merson_agree():
     nm = vbi_env.simulate(**CASE, record=("deflection", "contact_force"), monitor=[12.5])
-    # rk_rtol 1e-5: RK-Merson's own error (2e-8 of the DAF against its 1e-7 run) is far below
-    # the Newmark differences checked here (3e-4), at 0.6 of the 1e-7 run's time
+    # rk_rtol 1e-4: RK-Merson's own error (measured against its 1e-7 run: 8.8e-8 of the DAF,
+    # the histories' differences from Newmark unchanged to 2e-7) is far below the Newmark
+    # differences checked here (3.05e-4), at a fifth of the 1e-7 run's CPU time
     rk = vbi_env.simulate(
         **CASE,
         record=("deflection", "contact_force"),
         monitor=[12.5],
         integrator="rk-merson",
-        rk_rtol=1e-5,
+        rk_rtol=1e-4,
     )
     assert rk.max_dynamic_deflection[0, 0] == pytest.approx(
         nm.max_dynamic_deflection[0, 0], rel=1e-3
     )
     assert rk.daf[0] == pytest.approx(nm.daf[0], rel=1e-3)
     # whole histories: Newmark's O(dt^2) period error (~8e-4 at 15 Hz, dt 1 ms) accumulates
-    # in the free vibration, hence the looser bound than for the peak
+    # in the free vibration, hence the looser bound than for the peak (measured 2.45e-3 of the
+    # peak deflection; the contact force 2.1e-5 of its peak, asserted 1e-4)
     scale = np.abs(nm.deflection).max()
     assert np.abs(rk.deflection - nm.deflection).max() < 5e-3 * scale
     cf = np.abs(nm.contact_force).max()
-    assert np.abs(rk.contact_force - nm.contact_force).max() < 5e-4 * cf
+    assert np.abs(rk.contact_force - nm.contact_force).max() < 1e-4 * cf
 
 
 if __name__ == "__main__":  # recompute REFERENCE_PEAK and REFERENCE_DAF
