@@ -26,12 +26,15 @@ def test_full_model_equals_dense_reference(interaction):
     road = build_road({"class": "C", "harmonics": 200})
     profile = road.sample(np.random.default_rng(5))
     mon = [10.0, 5.0]
+    # dt 2 ms (the dense solve's cost halved): the same scheme on both sides, agreeing to
+    # 3.6e-10 (deflection), 7.5e-9 (contact force) and 1.8e-10 (DAF) as at 1 ms
+    dt = 2e-3
     ref = reference_crossing(
         bridge,
         vehicle,
         profile,
         15.0,
-        dt=1e-3,
+        dt=dt,
         monitor=mon,
         interaction=interaction,
         approach_length=2.0,
@@ -46,6 +49,7 @@ def test_full_model_equals_dense_reference(interaction):
         modes=None,
         approach_length=2.0,
         interaction=interaction,
+        dt=dt,
         record=("deflection", "contact_force", "static_deflection"),
     )
     assert res.deflection.shape[1] == len(ref.time)
