@@ -6,6 +6,7 @@
     python scripts/bench_kernel.py --cores          # can two threads share vector work here?
     python scripts/bench_kernel.py --vehicle foton-dumper foton-dumper-rigid   # side by side
     python scripts/bench_kernel.py --library        # each rigid-body preset against its twin
+    python scripts/bench_kernel.py --library --batch 64 --rounds 5
 
 For each vehicle (``--vehicle``, presets; default the paper's truck) and batch: a controlled
 :class:`~vbi_env.core.Simulator` (class C road, the default bridge, ``backend="numba"``), its
@@ -21,7 +22,9 @@ figures, and the best of ``--repeat`` runs of ``--calls`` calls is taken.
 ``--library`` times every rigid-body preset of the vehicle library beside its independent-axle
 twin (:func:`independent_twin`: the same axles, spacing and static axle loads, each axle's
 share of the body carried by its own body mass), row after row in one command, and prints the
-rigid-body vehicle's cost per crossing-step as a ratio of its twin's.
+rigid-body vehicle's cost per crossing-step as a ratio of its twin's: the median and range over
+``--rounds`` rounds of all pairs (on a shared machine a pair's two rows can meet different
+loads; the rounds show how far that moves a ratio).
 
 ``--cores`` measures what a second thread adds on this machine, apart from the kernel: the
 speed-up of two threads over one on two equal pieces of (a) throughput-bound vector code
@@ -235,6 +238,7 @@ def main(argv=None) -> int:
         action="store_true",
         help="every rigid-body preset against its independent-axle twin, with ratios",
     )
+    p.add_argument("--rounds", type=int, default=3, help="--library: rounds of all pairs")
     p.add_argument("--compile", action="store_true", help="time compilation instead")
     p.add_argument("--cores", action="store_true", help="two-thread speed-ups of this machine")
     args = p.parse_args(argv)
@@ -252,16 +256,26 @@ def main(argv=None) -> int:
     print(head)
     if args.library:
         rigid = [k for k, v in presets.VEHICLE_PRESETS.items() if "body" in v]
-        ratios = []
-        for B in args.batch:
-            for name in rigid:
-                twin = time_row(independent_twin(name), B, args)
-                own = time_row(name, B, args)
-                ratios.append((name, B, own[0] / twin[0], own[2] / twin[2], own[4] / twin[4]))
-        print("rigid-body preset against its independent-axle twin (ratio of ns/crossing-step):")
-        print("preset                  batch   kernel 1 thread   deflection only   advance")
-        for name, B, r1, rd, ra in ratios:
-            print(f"{name:22s} {B:6d} {r1:17.2f} {rd:17.2f} {ra:9.2f}")
+        ratios: dict[tuple[str, int], list[tuple[float, float, float]]] = {}
+        for _ in range(args.rounds):  # rounds alternate the pairs: the machine may drift
+            for B in args.batch:
+                for name in rigid:
+                    twin = time_row(independent_twin(name), B, args)
+                    own = time_row(name, B, args)
+                    ratios.setdefault((name, B), []).append(
+                        (own[0] / twin[0], own[2] / twin[2], own[4] / twin[4])
+                    )
+        print(
+            "rigid-body preset against its independent-axle twin: ratio of ns/crossing-step, "
+            f"median [min, max] over {args.rounds} round(s)"
+        )
+        print("preset                  batch   kernel 1 thread      deflection only      advance")
+        for (name, B), rs in ratios.items():
+            cols = []
+            for k in range(3):
+                x = np.array([r[k] for r in rs])
+                cols.append(f"{np.median(x):5.2f} [{x.min():.2f}, {x.max():.2f}]")
+            print(f"{name:22s} {B:6d}   " + "   ".join(cols))
     else:
         for B, veh in ((B, veh) for B in args.batch for veh in args.vehicle):
             time_row(veh, B, args)

@@ -1,0 +1,112 @@
+"""Cold compile time against warm speed, for each way of building the kernel that was tried.
+
+    python scripts/bench_compile_designs.py                       # the designs below
+    python scripts/bench_compile_designs.py --designs default numpy
+    python scripts/bench_compile_designs.py --source no-inlining=/tmp/tree   # another checkout
+
+Each (design, batch) runs in a fresh Python process with its own empty ``NUMBA_CACHE_DIR`` (a
+fresh install): a controlled :class:`~vbi_env.core.Simulator` (the paper's bridge and truck,
+class C road) is reset, its first ``advance`` of ``--steps`` steps is timed (the compile, the
+first-use stall of an env step) and then the best of later calls (warm), in ns per
+crossing-step. Designs:
+
+- ``default``: the shipped kernel (numba, ``NUMBA_OPT=3``: LLVM's full optimisation);
+- ``opt2``, ``opt1``, ``opt0``: the same source at lower LLVM optimisation levels
+  (``NUMBA_OPT``, numba's own setting; less optimisation compiles faster, runs slower);
+- ``numpy``: no compilation at all (``solver.backend = "numpy"``, the core's numpy path);
+- ``--source LABEL=DIR``: the kernel of another checkout (e.g. one whose passes are not
+  force-inlined), run with ``PYTHONPATH=DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+from bench_support import load, machine
+
+_CASE = r"""
+import json, sys, time
+import numpy as np
+from vbi_env.core import build_road
+from vbi_env.core.plan import build_model
+from vbi_env.core.simulator import Simulator
+backend, batch, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+model = build_model(None, None, {"backend": backend})
+rm = build_road("C")
+sim = Simulator(model, rm, batch, x_min=-70.0, x_max=400.0, controlled=True, moments=False)
+sim.reset([rm.sample(np.random.default_rng(s)) for s in range(batch)], 10.0,
+          np.linspace(10.0, 14.0, batch))
+acc = np.full(batch, 0.05)
+t0 = time.perf_counter()
+sim.advance(steps, accel=acc)
+first = time.perf_counter() - t0
+best = np.inf
+for _ in range(7):
+    t0 = time.perf_counter()
+    for _ in range(10):
+        sim.advance(steps, accel=acc)
+    best = min(best, (time.perf_counter() - t0) / 10)
+print(json.dumps(dict(first_s=first, warm_ns=best / (batch * steps) * 1e9)))
+"""
+
+#: name -> (extra environment, solver backend)
+DESIGNS: dict[str, tuple[dict[str, str], str]] = {
+    "default": ({}, "numba"),
+    "opt2": ({"NUMBA_OPT": "2"}, "numba"),
+    "opt1": ({"NUMBA_OPT": "1"}, "numba"),
+    "opt0": ({"NUMBA_OPT": "0"}, "numba"),
+    "numpy": ({}, "numpy"),
+}
+
+
+def run_case(extra: dict[str, str], backend: str, batch: int, steps: int) -> dict:
+    """Time one design at one batch in a fresh process with an empty numba cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, **extra)
+        out = subprocess.run(
+            [sys.executable, "-c", _CASE, backend, str(batch), str(steps)],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr[-2000:])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--designs", nargs="+", default=list(DESIGNS), choices=list(DESIGNS))
+    p.add_argument("--source", nargs="*", default=[], metavar="LABEL=DIR")
+    p.add_argument("--batch", type=int, nargs="+", default=[1, 64])
+    p.add_argument("--steps", type=int, default=50, help="steps per advance (an env step's)")
+    p.add_argument("--json", default=None, help="also write the rows here")
+    args = p.parse_args(argv)
+    designs = [(name, *DESIGNS[name]) for name in args.designs]
+    for item in args.source:
+        label, _, path = item.partition("=")
+        extra = {"PYTHONPATH": os.path.abspath(path)}
+        designs.append((label, extra, "numba"))
+    print(f"{machine()}; {load()}")
+    print("design        batch   first advance (s)   warm (ns/crossing-step)")
+    rows = []
+    for name, extra, backend in designs:
+        for batch in args.batch:
+            r = run_case(extra, backend, batch, args.steps)
+            rows.append(dict(design=name, batch=batch, **r))
+            print(f"{name:12s} {batch:6d} {r['first_s']:19.2f} {r['warm_ns']:25.0f}", flush=True)
+    print(load())
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(dict(machine=machine(), rows=rows), fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
