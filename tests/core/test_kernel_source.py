@@ -6,13 +6,20 @@ function of :mod:`vbi_env.core.kernels` is rebuilt from its own code object as a
 Python function (exactly the function ``NUMBA_DISABLE_JIT=1`` leaves in place of the
 dispatcher), and the simulator's calls of ``_lanes`` go to it: the crossings then run
 through the source line by line (covered), and their results are compared with the
-compiled kernel's and the numpy path's. The cases are tiny (interpreted, a step of a
-32-lane block costs ~0.1 s) but together take every pass and branch of the kernel: one-lane
-and 32-lane blocks, independent axles and a rigid-body vehicle, smooth and rough roads and
-axles beyond the road table, interaction and the static correction on and off, moments on
-and off, engine forces, constant speed and braking to a stop, both directions, and a call
-shared by two threads. The module also runs under ``NUMBA_DISABLE_JIT=1`` (the kernel is
-then plain Python already and only the numpy comparison is made).
+compiled kernel's and the numpy path's.
+
+The cases are tiny (interpreted, a step of a 32-lane block costs ~20 ms) but together take
+every pass of the kernel: one-lane and 32-lane blocks, independent, degenerate and rigid-body
+vehicles, smooth and rough roads and axles beyond the road table, interaction and the static
+correction on and off, moments on and off, engine forces, constant speed and braking to a
+stop, both directions, leaving the deck, and a call shared by two threads. With
+tests/core/test_kernel.py (the drivers) they cover 99.4 % of ``kernels.py``'s lines; not
+taken: the clamp of a road cell at the table's last node (one exact position), the reverse
+direction's guard for a path position past the deck whose mirror rounds onto it (float
+subtraction never gives it), the pool's reset in a forked child, ``split`` of an empty
+plan and the fallback decorator without numba. The module also runs under
+``NUMBA_DISABLE_JIT=1`` (the kernel is then plain Python already; the comparison with the
+compiled kernel is skipped).
 """
 
 import threading
