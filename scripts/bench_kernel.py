@@ -7,6 +7,7 @@
     python scripts/bench_kernel.py --vehicle foton-dumper foton-dumper-rigid   # side by side
     python scripts/bench_kernel.py --library        # each rigid-body preset against its twin
     python scripts/bench_kernel.py --library --batch 64 --rounds 5
+    python scripts/bench_kernel.py --vehicle-step   # the vehicle step alone, dense vs blocks
 
 For each vehicle (``--vehicle``, presets; default the paper's truck) and batch: a controlled
 :class:`~vbi_env.core.Simulator` (class C road, the default bridge, ``backend="numba"``), its
@@ -189,6 +190,68 @@ def core_scaling(repeat: int) -> None:
         )
 
 
+def vehicle_step_times(reps: int = 20000) -> None:
+    """The vehicle step alone: each rigid-body preset's dense block against its twin's blocks.
+
+    Both solves (``kernels._vehicle_solve_dense``, ``kernels._vehicle_solve``) run ``reps``
+    times on one block of :data:`~vbi_env.core.kernels.LANES` lanes of a workspace with random
+    states (the contact rows restored before each solve, so that nothing grows), inside a
+    compiled loop; best of five, in ns per crossing-step.
+    """
+    import numba
+
+    fm = kernels._FASTMATH
+
+    @numba.njit(fastmath=fm, error_model="numpy")
+    def dense(reps, lane_t, S, dphi, dgam, dgv, dcz, dby, dbt, dbf, a0, kc, cc, W, AB, AB0):
+        nl, n = len(lane_t), len(W)
+        lay = (kernels._a_rows(n), kernels._i_rows(n), kernels._m_cf(n))
+        RHS, EG, NP = lay[0][6], lay[0][14], nl + kernels.ROW_PAD
+        for _ in range(reps):
+            AB[RHS * NP : (RHS + n) * NP] = AB0[RHS * NP : (RHS + n) * NP]
+            AB[EG * NP : (EG + 2 * n * n) * NP] = AB0[EG * NP : (EG + 2 * n * n) * NP]
+            kernels._vehicle_solve_dense(
+                lay, n, nl, S, dphi, dgam, dgv, dcz, dby, dbt, dbf, a0, kc, cc, W, 1.0, AB
+            )
+
+    @numba.njit(fastmath=fm, error_model="numpy")
+    def blocks(reps, lane_t, phi4, gb4, gv4, kb4, cs, tb, ibm, a0, kc, cc, W, AB, AB0):
+        nl, n = len(lane_t), len(W)
+        lay = (kernels._a_rows(n), kernels._i_rows(n), kernels._m_cf(n))
+        RHS, EG, NP = lay[0][6], lay[0][14], nl + kernels.ROW_PAD
+        for _ in range(reps):
+            AB[RHS * NP : (RHS + n) * NP] = AB0[RHS * NP : (RHS + n) * NP]
+            AB[EG * NP : (EG + 2 * n * n) * NP] = AB0[EG * NP : (EG + 2 * n * n) * NP]
+            kernels._vehicle_solve(
+                lay, n, nl, phi4, gb4, gv4, kb4, cs, tb, ibm, a0, kc, cc, W, 1.0, AB
+            )
+
+    lane_t = (0,) * kernels.LANES
+
+    def timed(fn, args, AB0):
+        fn(1, lane_t, *args, AB0.copy(), AB0)  # compile
+        best_s = np.inf
+        for _ in range(5):
+            AB = AB0.copy()
+            t0 = time.perf_counter()
+            fn(reps, lane_t, *args, AB, AB0)
+            best_s = min(best_s, time.perf_counter() - t0)
+        return best_s / reps / kernels.LANES * 1e9
+
+    print("vehicle step alone, 32 lanes [ns/crossing-step]: rigid-body dense block, its twin's")
+    for name in (k for k, v in presets.VEHICLE_PRESETS.items() if "body" in v):
+        r = kernels.model_arrays(build_model(None, name, {"backend": "numba"}))
+        b = kernels.model_arrays(build_model(None, independent_twin(name), {"backend": "numba"}))
+        n = len(r[19])
+        NP = kernels.LANES + kernels.ROW_PAD
+        AB0 = np.random.default_rng(0).normal(size=kernels._a_rows(n)[-1] * NP) * 1e-3
+        EG = kernels._a_rows(n)[14]
+        AB0[EG * NP : (EG + n * n) * NP] = 1e-4  # the bridge's small share of (I - E G)
+        td = timed(dense, (*r[26:34], *r[16:20]), AB0)
+        tb = timed(blocks, (*b[9:20],), AB0)
+        print(f"{name:22s} {td:8.1f} {tb:8.1f}   difference {td - tb:6.1f}", flush=True)
+
+
 def time_row(veh, B: int, args) -> tuple[float, ...]:
     """Time one vehicle (a preset name or a table) at batch B; print and return its row.
 
@@ -239,6 +302,11 @@ def main(argv=None) -> int:
         help="every rigid-body preset against its independent-axle twin, with ratios",
     )
     p.add_argument("--rounds", type=int, default=3, help="--library: rounds of all pairs")
+    p.add_argument(
+        "--vehicle-step",
+        action="store_true",
+        help="the vehicle step alone: rigid-body dense blocks against their twins' blocks",
+    )
     p.add_argument("--compile", action="store_true", help="time compilation instead")
     p.add_argument("--cores", action="store_true", help="two-thread speed-ups of this machine")
     args = p.parse_args(argv)
@@ -248,6 +316,9 @@ def main(argv=None) -> int:
         return 0
     if args.cores:
         core_scaling(args.repeat)
+        return 0
+    if args.vehicle_step:
+        vehicle_step_times()
         return 0
     head = (
         "vehicle                          batch   1 thread: wall  (cpu)   deflection only"
