@@ -39,8 +39,6 @@ import numpy as np
 import pandas as pd
 
 import vbi_env
-from vbi_env.core.constants import GRAVITY
-from vbi_env.presets import vehicle_preset
 from vbi_env.study import StudyConfig, load_config, parse_speed, preset, run_study
 from vbi_env.study.sections import standard_sections
 
@@ -141,10 +139,11 @@ def bridge_config(link_slab: bool = False, damping_modes: Sequence[int] = (1, 2)
 def independent_axle_truck(name: str = LIBRARY_TRUCK) -> dict:
     """A library vehicle as independent two-mass axles carrying its static axle loads.
 
-    Each axle keeps the library's axle mass, suspension and tyre; its body mass is the static
-    axle load / g less the axle mass (to 0.1 kg), so the truck weighs what the library's does
-    and loads each axle as it does. What is lost: the body's pitch and the articulation (the
-    axles interact only through the deck, docs/model.md §2).
+    :meth:`vbi_env.core.RigidBodyVehicle.independent_axle_table`, its body masses rounded to
+    0.1 kg: each axle keeps the library's axle mass, suspension and tyre; its body mass is the
+    static axle load / g less the axle mass, so the truck weighs what the library's does and
+    loads each axle as it does. What is lost: the body's pitch and the articulation (the axles
+    interact only through the deck, docs/model.md §2).
 
     Parameters
     ----------
@@ -156,25 +155,10 @@ def independent_axle_truck(name: str = LIBRARY_TRUCK) -> dict:
     dict
         The ``vehicle`` table of an independent-axle vehicle (kg, N/m, N s/m, m).
     """
-    library = vehicle_preset(name)
-    loads = vbi_env.build_vehicle(name).static_axle_loads
-    axles = []
-    for axle, load in zip(library["axles"], loads, strict=True):
-        axles.append(
-            {
-                "body_mass": round(float(load) / GRAVITY - axle["axle_mass"], 1),
-                "axle_mass": axle["axle_mass"],
-                "suspension_stiffness": axle["suspension_stiffness"],
-                "suspension_damping": axle["suspension_damping"],
-                "tyre_stiffness": axle["tyre_stiffness"],
-                "tyre_damping": axle["tyre_damping"],
-            }
-        )
-    return {
-        "name": f"{name}-independent-axles",
-        "axles": axles,
-        "axle_spacing": list(library["axle_spacing"]),
-    }
+    table = vbi_env.build_vehicle(name).independent_axle_table()
+    for axle in table["axles"]:  # a table a reader can check by hand
+        axle["body_mass"] = round(axle["body_mass"], 1)
+    return table
 
 
 def study_config(

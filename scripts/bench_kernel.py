@@ -48,7 +48,6 @@ from bench_support import load, machine
 
 from vbi_env import build_vehicle, presets
 from vbi_env.core import build_road, kernels
-from vbi_env.core.constants import GRAVITY
 from vbi_env.core.plan import build_model
 from vbi_env.core.simulator import Simulator
 
@@ -56,30 +55,11 @@ from vbi_env.core.simulator import Simulator
 def independent_twin(preset: str) -> dict:
     """An independent-axle vehicle with the axles, spacing and static loads of a rigid one.
 
-    Each axle keeps its mass, suspension and tyre; its body mass is its static axle load over g
-    less the axle mass, so that both vehicles load the deck alike. Used to compare the kernel's
-    cost per crossing-step of a rigid-body vehicle with that of independent axles (issue: within
-    1.2x for the same number of axles).
+    :meth:`~vbi_env.core.RigidBodyVehicle.independent_axle_table`: both vehicles load the deck
+    alike, so the kernel's costs per crossing-step of a rigid-body vehicle and of independent
+    axles compare for the same number of axles.
     """
-    rigid = presets.VEHICLE_PRESETS[preset]
-    loads = build_vehicle(preset).static_axle_loads  # N, front to rear
-    axles = []
-    for axle, axle_load in zip(rigid["axles"], loads, strict=True):
-        axles.append(
-            {
-                "body_mass": float(axle_load) / GRAVITY - axle["axle_mass"],
-                "axle_mass": axle["axle_mass"],
-                "suspension_stiffness": axle["suspension_stiffness"],
-                "suspension_damping": axle["suspension_damping"],
-                "tyre_stiffness": axle["tyre_stiffness"],
-                "tyre_damping": axle["tyre_damping"],
-            }
-        )
-    return {
-        "name": f"{preset} (independent)",
-        "axles": axles,
-        "axle_spacing": rigid["axle_spacing"],
-    }
+    return build_vehicle(preset).independent_axle_table()
 
 
 def make_sim(

@@ -440,3 +440,26 @@ def test_library_presets_build(name):
     assert v.static_axle_loads.sum() == pytest.approx(GRAVITY * v.total_mass, rel=1e-12)
     assert np.all(v.static_axle_loads > 0)
     assert v.natural_frequencies()[0] > 0.5
+
+
+@pytest.mark.parametrize(
+    "name", ["foton-dumper-rigid", "two-axle-truck", "hs20-44", "five-axle-semitrailer"]
+)
+def test_independent_axle_table_keeps_the_axles_and_the_weight(name):
+    rigid = build_vehicle(name)
+    table = rigid.independent_axle_table()
+    twin = build_vehicle(table)
+    assert isinstance(twin, Vehicle) and twin.n_axles == rigid.n_axles
+    # the twin loads each axle as the rigid body does, and so weighs what it weighs: vertical
+    # equilibrium of the rigid vehicle (its static tyre loads sum to its weight)
+    np.testing.assert_allclose(twin.static_axle_loads, rigid.static_axle_loads, rtol=1e-12)
+    assert twin.static_axle_loads.sum() == pytest.approx(GRAVITY * rigid.total_mass, rel=1e-12)
+    np.testing.assert_allclose(twin.axle_offsets, rigid.axle_offsets, rtol=0, atol=1e-12)
+    preset_axles = vehicle_preset(name)["axles"]
+    for axle, given in zip(table["axles"], preset_axles, strict=True):
+        for key in ("axle_mass", "suspension_stiffness", "suspension_damping"):
+            assert axle[key] == given[key]
+        assert (axle["tyre_stiffness"], axle["tyre_damping"]) == (
+            given["tyre_stiffness"],
+            given["tyre_damping"],
+        )

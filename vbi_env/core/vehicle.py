@@ -276,6 +276,12 @@ sequence of float
         self.lever_arms = cg[owner] - self.axle_offsets
         ks = np.asarray(suspension_stiffness, dtype=float)
         cs = np.asarray(suspension_damping, dtype=float)
+        #: each axle's unsprung mass (kg), suspension stiffness (N/m) and damping (N s/m), and
+        #: the axle spacings as given (m, front to rear)
+        self.axle_mass = m_u.copy()
+        self.suspension_stiffness = ks.copy()
+        self.suspension_damping = cs.copy()
+        self.axle_spacing = np.asarray(axle_spacing, dtype=float).copy()
         # full coordinates: (z_b, theta_b) per body, then the axles' hops
         nf = 2 * nb + n
         m_full = np.concatenate([[v for b in bodies for v in (b[0], b[1])], m_u])
@@ -352,6 +358,38 @@ sequence of float
         #: vehicle DOFs at rest on a road of unit elevation under axle i, (nv, n)
         self.equilibrium_map = np.linalg.solve(K_rr, grounded)
         self._pitch_per_accel = self._pitch_moments_per_acceleration()
+
+    def independent_axle_table(self) -> dict:
+        """Return this vehicle as independent two-mass axles carrying its static axle loads.
+
+        Each axle keeps its unsprung mass, suspension and tyre; its body mass is its static
+        axle load / g less the axle mass, so that the vehicle weighs what this one does and
+        loads each axle as it does. What is lost: the bodies' pitch, the load sharing and the
+        articulation (independent axles interact only through the deck, docs/model.md §2).
+
+        Returns
+        -------
+        dict
+            A ``vehicle`` table of an independent-axle vehicle (kg, N/m, N s/m, m), named
+            ``"<name>-independent-axles"``.
+        """
+        body = self.static_axle_loads / GRAVITY - self.axle_mass
+        axles = [
+            {
+                "body_mass": float(body[i]),
+                "axle_mass": float(self.axle_mass[i]),
+                "suspension_stiffness": float(self.suspension_stiffness[i]),
+                "suspension_damping": float(self.suspension_damping[i]),
+                "tyre_stiffness": float(self.contact_stiffness[i]),
+                "tyre_damping": float(self.contact_damping[i]),
+            }
+            for i in range(self.n_axles)
+        ]
+        return {
+            "name": f"{self.name}-independent-axles",
+            "axles": axles,
+            "axle_spacing": [float(d) for d in self.axle_spacing],
+        }
 
     @classmethod
     def from_config(cls, config) -> RigidBodyVehicle:
