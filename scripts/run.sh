@@ -33,8 +33,9 @@ case "$job" in
   test) exec python -m pytest -q -n auto --dist loadfile "$@" ;;
   # the same measured by pytest-cov on every worker, combined: vbi_env and agents, the compiled
   # kernel's source included (tests/core/test_kernel_source.py runs it as plain Python); below
-  # 90 % fails. Not in .ci/run: the tracer slows the suite's Python loops (844 s instead of
-  # ~670 s on the loaded 2-core machine, which with the install passes .ci/run's 15 min)
+  # 90 % fails. Not in .ci/run: the tracer slows the suite's Python loops (serially +25 % for
+  # tests/core, +46 % for env rollouts; the whole suite 844 s beside other jobs, 396 s without
+  # it), which with the install and the warm-up leaves .ci/run no margin under its 15 min
   coverage) exec python -m pytest -q -n auto --dist loadfile --cov --cov-report=term "$@" ;;
   *) echo "usage: bash scripts/run.sh [study|test|coverage] [extra args]" >&2; exit 2 ;;
 esac
