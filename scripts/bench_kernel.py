@@ -182,14 +182,18 @@ def vehicle_step_times(reps: int = 20000) -> None:
 
     fm = kernels._FASTMATH
 
+    @numba.njit(inline="always")
+    def restore(lay, n, nl, AB, AB0):  # the contact system's rows, as the step before sets them
+        RHS, EG, NP = lay[0][6], lay[0][14], nl + kernels.ROW_PAD
+        AB[RHS * NP : (RHS + n) * NP] = AB0[RHS * NP : (RHS + n) * NP]
+        AB[EG * NP : (EG + 2 * n * n) * NP] = AB0[EG * NP : (EG + 2 * n * n) * NP]
+
     @numba.njit(fastmath=fm, error_model="numpy")
     def dense(reps, lane_t, S, dphi, dgam, dgv, dcz, dby, dbt, dbf, a0, kc, cc, W, AB, AB0):
         nl, n = len(lane_t), len(W)
         lay = (kernels._a_rows(n), kernels._i_rows(n), kernels._m_cf(n))
-        RHS, EG, NP = lay[0][6], lay[0][14], nl + kernels.ROW_PAD
         for _ in range(reps):
-            AB[RHS * NP : (RHS + n) * NP] = AB0[RHS * NP : (RHS + n) * NP]
-            AB[EG * NP : (EG + 2 * n * n) * NP] = AB0[EG * NP : (EG + 2 * n * n) * NP]
+            restore(lay, n, nl, AB, AB0)
             kernels._vehicle_solve_dense(
                 lay, n, nl, S, dphi, dgam, dgv, dcz, dby, dbt, dbf, a0, kc, cc, W, 1.0, AB
             )
@@ -198,10 +202,8 @@ def vehicle_step_times(reps: int = 20000) -> None:
     def blocks(reps, lane_t, phi4, gb4, gv4, kb4, cs, tb, ibm, a0, kc, cc, W, AB, AB0):
         nl, n = len(lane_t), len(W)
         lay = (kernels._a_rows(n), kernels._i_rows(n), kernels._m_cf(n))
-        RHS, EG, NP = lay[0][6], lay[0][14], nl + kernels.ROW_PAD
         for _ in range(reps):
-            AB[RHS * NP : (RHS + n) * NP] = AB0[RHS * NP : (RHS + n) * NP]
-            AB[EG * NP : (EG + 2 * n * n) * NP] = AB0[EG * NP : (EG + 2 * n * n) * NP]
+            restore(lay, n, nl, AB, AB0)
             kernels._vehicle_solve(
                 lay, n, nl, phi4, gb4, gv4, kb4, cs, tb, ibm, a0, kc, cc, W, 1.0, AB
             )
