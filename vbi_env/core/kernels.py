@@ -309,7 +309,7 @@ def _njit(**kw):
     def deco(fn):
         if AVAILABLE:
             return numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", **kw)(fn)
-        return fn
+        return fn  # pragma: no cover - without numba the simulator takes the numpy path
 
     return deco
 
@@ -354,8 +354,8 @@ def _deck_x(P, direction, L, L_up):
     xd = L - P
     if P < 0.0 and xd < L_up:
         return L_up
-    if P > L and xd > -5e-324:
-        return -5e-324
+    if P > L and xd > -5e-324:  # pragma: no cover - L - P is exact (< 0) for P > L; kept
+        return -5e-324  # as the mirror of CoupledModel.deck_position's guard
     return xd
 
 
