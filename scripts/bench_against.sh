@@ -3,13 +3,13 @@
 #   bash scripts/bench_against.sh 75389fa
 # Checks REV out in a temporary git worktree, then runs scripts/bench_kernel.py --batch 1 64
 # twice per side (REV first) and scripts/bench_env.py and scripts/bench_core.py once per side,
-# each side importing its own vbi_env (PYTHONPATH on its tree), then ROUNDS (default 4)
-# alternations of scripts/bench_env_quick.py (single and 64-env vector env-steps/s), whose
-# medians compare the sides on a machine that drifts. Needs the active virtual
+# each side importing its own vbi_env (PYTHONPATH on its tree), then ROUNDS (default 8)
+# paired rounds of scripts/bench_env_quick.py (single and 64-env vector env-steps/s), whose
+# median ratios compare the sides on a machine that drifts. Needs the active virtual
 # environment of this checkout; the worktree is removed at the end.
 set -uo pipefail
 rev="${1:?usage: bash scripts/bench_against.sh REV [ROUNDS]}"
-rounds="${2:-4}"
+rounds="${2:-8}"
 here="$(cd "$(dirname "$0")/.." && pwd)"
 old="$(mktemp -d)/tree"
 git -C "$here" worktree add -q --detach "$old" "$rev" || exit 2
@@ -27,9 +27,5 @@ for script in bench_env bench_core; do
   run "$old" "scripts/$script.py"
   run "$here" "scripts/$script.py"
 done
-echo "=== bench_env_quick.py, $rounds alternations (single vector, env-steps/s)"
-for ((i = 1; i <= rounds; i++)); do
-  # the script from this checkout, the vbi_env of each side
-  echo "$(git -C "$old" log --format=%h -1) $(cd "$old" && PYTHONPATH="$old" python "$here/scripts/bench_env_quick.py" 2>/dev/null)"
-  echo "$(git -C "$here" log --format=%h -1) $(cd "$here" && PYTHONPATH="$here" python "$here/scripts/bench_env_quick.py" 2>/dev/null)"
-done
+echo "=== bench_env_quick.py, $rounds paired rounds"
+python "$here/scripts/bench_env_quick.py" --against "$old" --rounds "$rounds"
