@@ -16,6 +16,9 @@ crossing-step. Designs:
 - ``numpy``: no compilation at all (``solver.backend = "numpy"``, the core's numpy path);
 - ``--source LABEL=DIR``: the kernel of another checkout (e.g. one whose passes are not
   force-inlined), run with ``PYTHONPATH=DIR``.
+
+For the compiled designs numba's own record of the compile is printed beside: its whole
+duration and the part spent in LLVM (the rest is numba's typing, inlining and lowering).
 """
 
 from __future__ import annotations
@@ -51,7 +54,13 @@ for _ in range(7):
     for _ in range(10):
         sim.advance(steps, accel=acc)
     best = min(best, (time.perf_counter() - t0) / 10)
-print(json.dumps(dict(first_s=first, warm_ns=best / (batch * steps) * 1e9)))
+timers = {}
+if backend == "numba":  # numba's own record of the compile: all of it, and LLVM's part
+    from vbi_env.core import kernels
+    for sig in kernels._lanes.signatures:
+        t = kernels._lanes.get_metadata(sig).get("timers", {})
+        timers = dict(compile_s=t.get("compiler_lock"), llvm_s=t.get("llvm_lock"))
+print(json.dumps(dict(first_s=first, warm_ns=best / (batch * steps) * 1e9, **timers)))
 """
 
 #: name -> (extra environment, solver backend)
@@ -94,13 +103,20 @@ def main(argv=None) -> int:
         extra = {"PYTHONPATH": os.path.abspath(path)}
         designs.append((label, extra, "numba"))
     print(f"{machine()}; {load()}")
-    print("design        batch   first advance (s)   warm (ns/crossing-step)")
+    print(
+        "design        batch   first advance (s)   warm (ns/crossing-step)"
+        "   numba compile (s)   of it LLVM (s)"
+    )
     rows = []
     for name, extra, backend in designs:
         for batch in args.batch:
             r = run_case(extra, backend, batch, args.steps)
             rows.append(dict(design=name, batch=batch, **r))
-            print(f"{name:12s} {batch:6d} {r['first_s']:19.2f} {r['warm_ns']:25.0f}", flush=True)
+            compiled = f"{r['compile_s']:19.1f} {r['llvm_s']:16.1f}" if r.get("compile_s") else ""
+            print(
+                f"{name:12s} {batch:6d} {r['first_s']:19.2f} {r['warm_ns']:25.0f} {compiled}",
+                flush=True,
+            )
     print(load())
     if args.json:
         with open(args.json, "w") as fh:
