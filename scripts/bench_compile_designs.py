@@ -35,15 +35,10 @@ from bench_support import load, machine
 _CASE = r"""
 import json, sys, time
 import numpy as np
-from vbi_env.core import build_road
-from vbi_env.core.plan import build_model
-from vbi_env.core.simulator import Simulator
-backend, batch, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-model = build_model(None, None, {"backend": backend})
-rm = build_road("C")
-sim = Simulator(model, rm, batch, x_min=-70.0, x_max=400.0, controlled=True, moments=False)
-sim.reset([rm.sample(np.random.default_rng(s)) for s in range(batch)], 10.0,
-          np.linspace(10.0, 14.0, batch))
+backend, batch, steps, scripts = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+sys.path.insert(0, scripts)
+from bench_support import make_simulator
+sim = make_simulator(batch, backend=backend, moments=False)
 acc = np.full(batch, 0.05)
 t0 = time.perf_counter()
 sim.advance(steps, accel=acc)
@@ -63,6 +58,8 @@ if backend == "numba":  # numba's own record of the compile: all of it, and LLVM
 print(json.dumps(dict(first_s=first, warm_ns=best / (batch * steps) * 1e9, **timers)))
 """
 
+_SCRIPTS = os.path.dirname(os.path.abspath(__file__))
+
 #: name -> (extra environment, solver backend)
 DESIGNS: dict[str, tuple[dict[str, str], str]] = {
     "default": ({}, "numba"),
@@ -78,7 +75,7 @@ def run_case(extra: dict[str, str], backend: str, batch: int, steps: int) -> dic
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, **extra)
         out = subprocess.run(
-            [sys.executable, "-c", _CASE, backend, str(batch), str(steps)],
+            [sys.executable, "-c", _CASE, backend, str(batch), str(steps), _SCRIPTS],
             env=env,
             capture_output=True,
             text=True,

@@ -44,10 +44,10 @@ import tempfile
 import time
 
 import numpy as np
-from bench_support import load, machine
+from bench_support import load, machine, make_simulator
 
 from vbi_env import build_vehicle, presets
-from vbi_env.core import build_road, kernels
+from vbi_env.core import kernels
 from vbi_env.core.plan import build_model
 from vbi_env.core.simulator import Simulator
 
@@ -65,15 +65,8 @@ def independent_twin(preset: str) -> dict:
 def make_sim(
     batch: int, x0: float = 10.0, modes=None, moments: bool = True, vehicle=None
 ) -> Simulator:
-    solver = {"backend": "numba"}
-    if modes is not None:
-        solver["modes"] = modes
-    model = build_model(None, vehicle, solver)
-    rm = build_road("C")
-    sim = Simulator(model, rm, batch, x_min=-70.0, x_max=400.0, controlled=True, moments=moments)
-    profiles = [rm.sample(np.random.default_rng(s)) for s in range(batch)]
-    sim.reset(profiles, x0, np.linspace(10.0, 14.0, batch))
-    return sim
+    """The compiled kernel's simulator (:func:`bench_support.make_simulator`)."""
+    return make_simulator(batch, moments=moments, vehicle=vehicle, modes=modes, x0=x0)
 
 
 def kernel_call(sim: Simulator, steps: int):

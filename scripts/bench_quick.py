@@ -28,25 +28,14 @@ import time
 
 import gymnasium as gym
 import numpy as np
+from bench_support import make_simulator
 
 import vbi_env  # noqa: F401  (registers the ids)
 
 
 def advance(batch: int, steps: int = 50) -> float:
     """ns per crossing-step of a warm ``Simulator.advance`` of ``steps`` steps at ``batch``."""
-    from vbi_env.core import build_road
-    from vbi_env.core.simulator import Simulator
-
-    try:
-        from vbi_env.core.plan import build_model
-    except ImportError:  # releases before the layout work kept it in core.simulate
-        from vbi_env.core.simulate import build_model
-
-    model = build_model(None, None, {"backend": "numba"})
-    road = build_road("C")
-    sim = Simulator(model, road, batch, x_min=-70.0, x_max=400.0, controlled=True)
-    profiles = [road.sample(np.random.default_rng(s)) for s in range(batch)]
-    sim.reset(profiles, 10.0, np.linspace(10.0, 14.0, batch))
+    sim = make_simulator(batch)
     accel = np.full(batch, 0.05)
     sim.advance(steps, accel=accel)  # compile or load the variant
     best = np.inf

@@ -32,3 +32,40 @@ def load() -> str:
         return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
     except OSError:
         return "load average unknown"
+
+
+def make_simulator(
+    batch: int,
+    *,
+    backend: str = "numba",
+    moments: bool = True,
+    vehicle=None,
+    modes: int | None = None,
+    x0: float = 10.0,
+):
+    """The benchmarks' controlled simulator: ``batch`` crossings of the default bridge.
+
+    The default truck (or ``vehicle``), class C road profiles of seeds 0 … batch - 1, front
+    axles at ``x0`` (m) with speeds 10 … 14 m/s; ``backend`` "numba" (the compiled kernel) or
+    "numpy"; ``moments=False`` tracks the deflections only (the envs' outputs). Also imports
+    the vbi_env of older commits (scripts/bench_against.sh), whose ``build_model`` lived in
+    ``vbi_env.core.simulate`` and whose ``Simulator`` tracked the moments always.
+    """
+    from vbi_env.core import build_road
+    from vbi_env.core.simulator import Simulator
+
+    try:
+        from vbi_env.core.plan import build_model
+    except ImportError:  # releases before the layout work
+        from vbi_env.core.simulate import build_model
+
+    solver = {"backend": backend}
+    if modes is not None:
+        solver["modes"] = modes
+    model = build_model(None, vehicle, solver)
+    road = build_road("C")
+    lean = {} if moments else {"moments": False}
+    sim = Simulator(model, road, batch, x_min=-70.0, x_max=400.0, controlled=True, **lean)
+    profiles = [road.sample(np.random.default_rng(s)) for s in range(batch)]
+    sim.reset(profiles, x0, np.linspace(10.0, 14.0, batch))
+    return sim
