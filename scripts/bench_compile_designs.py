@@ -37,25 +37,20 @@ import json, sys, time
 import numpy as np
 backend, batch, steps, scripts = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 sys.path.insert(0, scripts)
-from bench_support import make_simulator
+from bench_support import best, make_simulator
 sim = make_simulator(batch, backend=backend, moments=False)
 acc = np.full(batch, 0.05)
 t0 = time.perf_counter()
 sim.advance(steps, accel=acc)
 first = time.perf_counter() - t0
-best = np.inf
-for _ in range(7):
-    t0 = time.perf_counter()
-    for _ in range(10):
-        sim.advance(steps, accel=acc)
-    best = min(best, (time.perf_counter() - t0) / 10)
+wall, _ = best(lambda: sim.advance(steps, accel=acc), calls=10, repeat=7)
 timers = {}
 if backend == "numba":  # numba's own record of the compile: all of it, and LLVM's part
     from vbi_env.core import kernels
     for sig in kernels._lanes.signatures:
         t = kernels._lanes.get_metadata(sig).get("timers", {})
         timers = dict(compile_s=t.get("compiler_lock"), llvm_s=t.get("llvm_lock"))
-print(json.dumps(dict(first_s=first, warm_ns=best / (batch * steps) * 1e9, **timers)))
+print(json.dumps(dict(first_s=first, warm_ns=wall / (batch * steps) * 1e9, **timers)))
 """
 
 _SCRIPTS = os.path.dirname(os.path.abspath(__file__))

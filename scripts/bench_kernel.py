@@ -44,7 +44,7 @@ import tempfile
 import time
 
 import numpy as np
-from bench_support import load, machine, make_simulator
+from bench_support import best, load, machine, make_simulator
 
 from vbi_env import build_vehicle, presets
 from vbi_env.core import kernels
@@ -84,19 +84,6 @@ def kernel_call(sim: Simulator, steps: int):
     finally:
         kernels.newmark_kernel = real
     return captured["args"]
-
-
-def best(fn, calls: int, repeat: int) -> tuple[float, float]:
-    """Best wall and thread-CPU seconds per call over ``repeat`` runs of ``calls`` calls."""
-    fn()
-    wall = cpu = np.inf
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.thread_time()
-        for _ in range(calls):
-            fn()
-        wall = min(wall, (time.perf_counter() - t0) / calls)
-        cpu = min(cpu, (time.thread_time() - c0) / calls)
-    return wall, cpu
 
 
 def compile_times() -> None:

@@ -28,7 +28,7 @@ import time
 
 import gymnasium as gym
 import numpy as np
-from bench_support import make_simulator
+from bench_support import best, make_simulator
 
 import vbi_env  # noqa: F401  (registers the ids)
 
@@ -37,14 +37,8 @@ def advance(batch: int, steps: int = 50) -> float:
     """ns per crossing-step of a warm ``Simulator.advance`` of ``steps`` steps at ``batch``."""
     sim = make_simulator(batch)
     accel = np.full(batch, 0.05)
-    sim.advance(steps, accel=accel)  # compile or load the variant
-    best = np.inf
-    for _ in range(7):
-        t0 = time.perf_counter()
-        for _ in range(20):
-            sim.advance(steps, accel=accel)
-        best = min(best, (time.perf_counter() - t0) / 20)
-    return best / (batch * steps) * 1e9
+    wall, _ = best(lambda: sim.advance(steps, accel=accel), calls=20, repeat=7)
+    return wall / (batch * steps) * 1e9
 
 
 def single(steps: int = 2000, warm: int = 200) -> float:

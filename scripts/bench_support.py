@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import platform
+import time
 
 import numpy as np
 import scipy
@@ -69,3 +70,19 @@ def make_simulator(
     profiles = [road.sample(np.random.default_rng(s)) for s in range(batch)]
     sim.reset(profiles, x0, np.linspace(10.0, 14.0, batch))
     return sim
+
+
+def best(fn, calls: int, repeat: int) -> tuple[float, float]:
+    """Best wall and thread-CPU seconds per call over ``repeat`` runs of ``calls`` calls.
+
+    ``fn`` is called once before (a first call may compile or fill caches).
+    """
+    fn()
+    wall = cpu = np.inf
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        for _ in range(calls):
+            fn()
+        wall = min(wall, (time.perf_counter() - t0) / calls)
+        cpu = min(cpu, (time.thread_time() - c0) / calls)
+    return wall, cpu
