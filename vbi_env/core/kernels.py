@@ -946,12 +946,11 @@ def _vehicle_solve_dense(
     (f_{j-1} + f_j) + G_v T_{j-1} over its S = 2 nv state slots, the contact forces T_j, the
     states s_j = w + G_v T_j and the body accelerations above the axles. The maps are padded
     with zeros to :func:`_dense_width_of` slots (:func:`model_arrays`), so that every loop
-    over slots has a compile-time trip count: they unroll, each output row is one pass over
-    the lanes with its coefficients in registers, and the row offsets are constants, which
-    lets LLVM prove the rows of a pass independent and vectorise it (with a run-time slot
-    count the offsets are run-time values, the alias checks exceed LLVM's budget and the
-    passes stay scalar: 3-4x
-    slower).
+    over slots has a compile-time trip count: LLVM can unroll them, and where it does each
+    output row is one pass over the lanes at constant row offsets, which it proves
+    independent and vectorises. With a run-time slot count the offsets were run-time values,
+    the alias checks exceeded LLVM's budget and the passes stayed scalar (3-4x slower). At 16
+    slots (five axles) LLVM keeps part of the loop over rows rolled (docs/envs.md, Speed).
     """
     NP = nl + ROW_PAD
     _, _, TF, LD, RR, RDR, RHS, CMIN, FVB, FVN, BY, BYM, ZS, ZW, EG, MAT, _ = lay[0]
