@@ -62,13 +62,6 @@ def independent_twin(preset: str) -> dict:
     return build_vehicle(preset).independent_axle_table()
 
 
-def make_sim(
-    batch: int, x0: float = 10.0, modes=None, moments: bool = True, vehicle=None
-) -> Simulator:
-    """The compiled kernel's simulator (:func:`bench_support.make_simulator`)."""
-    return make_simulator(batch, moments=moments, vehicle=vehicle, modes=modes, x0=x0)
-
-
 def kernel_call(sim: Simulator, steps: int):
     """The arguments of the kernel call that ``sim.advance(steps)`` makes."""
     captured = {}
@@ -90,7 +83,7 @@ def compile_times() -> None:
     """First-call times of a one-lane and a wide batch in fresh processes (empty cache)."""
     code = (
         "import time, numpy as np, sys; sys.path.insert(0, {path!r}); "
-        "import bench_kernel as bk; sim = bk.make_sim({batch}); t = time.perf_counter(); "
+        "import bench_support as bs; sim = bs.make_simulator({batch}); t = time.perf_counter(); "
         "sim.advance(50, accel=np.zeros({batch})); print(time.perf_counter() - t)"
     )
     with tempfile.TemporaryDirectory() as cache:
@@ -220,13 +213,13 @@ def time_row(veh, B: int, args) -> tuple[float, ...]:
     Returns the seconds per crossing-step: the kernel on one thread (wall, thread CPU), with
     the deflection-only outputs, on the kernel's threads, and the whole ``Simulator.advance``.
     """
-    sim = make_sim(B, modes=args.modes, vehicle=veh)
+    sim = make_simulator(B, modes=args.modes, vehicle=veh)
     call = kernel_call(sim, args.steps)
     cs = B * args.steps
     w1, c1 = best(
         lambda call=call: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
     )
-    lean = make_sim(B, modes=args.modes, moments=False, vehicle=veh)
+    lean = make_simulator(B, modes=args.modes, moments=False, vehicle=veh)
     call_d = kernel_call(lean, args.steps)
     wd, _ = best(
         lambda call=call_d: kernels.newmark_kernel(*call, threads=1), args.calls, args.repeat
@@ -237,7 +230,7 @@ def time_row(veh, B: int, args) -> tuple[float, ...]:
     finally:
         kernels.THREAD_WORK = limit
     acc = np.zeros(B)
-    sim = make_sim(B, modes=args.modes, vehicle=veh)
+    sim = make_simulator(B, modes=args.modes, vehicle=veh)
     wa, _ = best(
         lambda sim=sim, acc=acc: sim.advance(args.steps, accel=acc), args.calls, args.repeat
     )
