@@ -81,7 +81,7 @@ class RunningMaxima:
         Its tyre compression went tensile (linear contact: the force a real wheel cannot
         carry) or reached zero (unilateral contact: the wheel left the road).
         """
-        return np.any(self.min_contact_force <= 0.0, axis=1)
+        return (self.min_contact_force <= 0.0).any(axis=1)
 
     def daf(self, quantity: str = "deflection") -> np.ndarray:
         """(B, n_mon) running R_D / R_S (nan where the static response is still zero)."""

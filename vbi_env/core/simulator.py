@@ -220,9 +220,11 @@ class Simulator:
         if m_steps < 1:
             raise ValueError(f"m_steps = {m_steps!r} is not allowed: must be >= 1")
         if self.controlled and accel is not None:
-            accel = np.broadcast_to(np.asarray(accel, dtype=float), (self.batch,)).copy()
+            accel = np.array(accel, dtype=float)  # a copy: the caller's array may change
+            if accel.shape != (self.batch,):
+                accel = np.broadcast_to(accel, (self.batch,)).copy()
             used = accel if rows is None else accel[rows]
-            if not np.all(np.isfinite(used)):
+            if not np.isfinite(used).all():
                 raise ValueError(f"accel = {used.tolist()!r} is not allowed: must be finite")
         else:
             accel = None

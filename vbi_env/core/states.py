@@ -18,6 +18,13 @@ from vbi_env.core.response import RunningMaxima
 __all__ = ["CrossingStates"]
 
 
+def _same(*arrays: np.ndarray) -> bool:
+    """Whether every array (B,) holds one value B times (trivially so for B = 1)."""
+    if len(arrays[0]) == 1:
+        return True
+    return all(bool((a == a[0]).all()) for a in arrays)
+
+
 @dataclass
 class CrossingStates:
     """State of B crossings (arrays with leading axis B, SI units).
@@ -146,9 +153,7 @@ class CrossingStates:
         j = np.array([m - 1, m]) if ends else np.arange(m + 1)
         if accel is None:
             xo, v = self.x_origin[sl], self.speed[sl]
-            shared = allow_shared and bool(
-                np.all(xo == xo[0]) and np.all(v == v[0]) and np.all(step == step[0])
-            )
+            shared = allow_shared and _same(xo, v, step)
             if shared:
                 xo, v, step = xo[:1], v[:1], step[:1]
             t = (step[:, None] + j) * dt
@@ -157,12 +162,7 @@ class CrossingStates:
             return x, vv, t, None, shared
         a = np.asarray(accel, dtype=float)[sl]
         x0, v0 = self.x[sl], self.speed[sl]
-        shared = allow_shared and bool(
-            np.all(x0 == x0[0])
-            and np.all(v0 == v0[0])
-            and np.all(a == a[0])
-            and np.all(step == step[0])
-        )
+        shared = allow_shared and _same(x0, v0, a, step)
         if shared:
             x0, v0, a, step = x0[:1], v0[:1], a[:1], step[:1]
         tau = j * dt

@@ -248,7 +248,7 @@ def parse_box(action: Any, batch: int, name: str) -> np.ndarray:
     a = _as_float_array(action, name, expected)
     if a.shape not in shapes:
         raise ValueError(f"{name} of shape {a.shape} is not allowed: must be {expected}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f"{name} = {a.tolist()!r} is not allowed: must be {expected}")
     return np.clip(a.reshape(batch), -1.0, 1.0)
 

@@ -99,6 +99,8 @@ class NumericalGuard:
 
     def fail_doomed(self, doomed: np.ndarray, failed: np.ndarray, errors: dict[int, str]):
         """Mark the ``doomed`` rows that took part in the step as failed, with their reason."""
+        if not doomed.any():  # the usual step: nothing to look up
+            return
         for r in np.flatnonzero(doomed):
             failed[r] = True
             errors[int(r)] = self._doom_errors[int(r)]
@@ -109,14 +111,18 @@ class NumericalGuard:
         Such rows are flagged for :meth:`fail_overflow`.
         """
         ok = np.isfinite(obs).all(axis=1)
-        if not ok.all():
-            obs[~ok] = self._last_obs[~ok]
-            self._obs_failed |= ~ok
+        if ok.all():  # the usual step: no row to mend
+            self._last_obs[...] = obs
+            return obs
+        obs[~ok] = self._last_obs[~ok]
+        self._obs_failed |= ~ok
         self._last_obs[ok] = obs[ok]
         return obs
 
     def fail_overflow(self, frozen, failed: np.ndarray, errors: dict[int, str], dt: float):
         """Mark the rows whose observation overflowed float32 in this step as failed."""
+        if not self._obs_failed.any():  # the usual step: no observation overflowed
+            return
         overflow = self._obs_failed & ~frozen & ~failed
         self._obs_failed[:] = False
         for r in np.flatnonzero(overflow):  # the row keeps its last finite observation

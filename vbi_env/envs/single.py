@@ -28,7 +28,7 @@ def scalar_info(info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
         if value.dtype == object:  # e.g. numerical_error: a str or None per row
             out[key] = value[row]
         else:
-            out[key] = value[row].item() if value.ndim == 1 else value[row].copy()
+            out[key] = value.item(row) if value.ndim == 1 else value[row].copy()
     return out
 
 
