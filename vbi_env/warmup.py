@@ -4,6 +4,7 @@
     python -m vbi_env.warmup --all                # every library vehicle
     python -m vbi_env.warmup --vehicle two-axle-truck
     python -m vbi_env.warmup --jobs 2             # two variants compiling side by side
+    python -m vbi_env.warmup --vehicle five-axle-semitrailer --lanes 1   # single envs only
 
 Prints each (lanes, axles) variant and the seconds its first call took: seconds when it
 compiled, well under one when numba's cache already held it (:mod:`vbi_env.core.warmup`).
@@ -17,7 +18,7 @@ import time
 from collections.abc import Sequence
 
 from vbi_env import presets
-from vbi_env.core.warmup import DEFAULT_VEHICLES, warm_up
+from vbi_env.core.warmup import DEFAULT_VEHICLES, LANE_WIDTHS, warm_up
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -32,6 +33,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--all", action="store_true", help="the variants of every library vehicle")
     parser.add_argument(
+        "--lanes",
+        type=int,
+        action="append",
+        choices=LANE_WIDTHS,
+        help="only this block width (repeatable; default both: 1 for a single env or a small "
+        "batch, the wide block for a large batch)",
+    )
+    parser.add_argument(
         "--jobs",
         type=int,
         default=1,
@@ -44,7 +53,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     # each variant's line as it is ready (and the kernel's compile notice) on stderr
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     start = time.perf_counter()
-    done = warm_up(list(presets.VEHICLE_PRESETS) if args.all else args.vehicle, jobs=args.jobs)
+    vehicles = list(presets.VEHICLE_PRESETS) if args.all else args.vehicle
+    done = warm_up(vehicles, jobs=args.jobs, lanes=args.lanes)
     print(f"{len(done)} kernel variant(s) ready in {time.perf_counter() - start:.1f} s")
     return 0
 

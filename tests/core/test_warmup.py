@@ -40,6 +40,28 @@ def test_the_default_trucks_by_default_every_library_vehicle_on_request():
     assert all(isinstance(v, KernelVariant) for v in every)
 
 
+def test_lanes_restrict_the_block_widths_and_another_width_is_refused():
+    names = ["foton-dumper", "five-axle-semitrailer"]
+    got = kernel_variants(names, lanes=[1])
+    assert [(v.lanes, v.n_axles) for v in got] == [(1, _axles(n)) for n in names]
+    wide = kernel_variants(["two-axle-truck"], lanes=[kernels.LANES, kernels.LANES])
+    assert [(v.lanes, v.n_axles) for v in wide] == [(kernels.LANES, 2)]
+    with pytest.raises(ValueError, match=rf"lanes = 3 is not allowed: .*\[1, {kernels.LANES}\]"):
+        kernel_variants(lanes=[3])
+    with pytest.raises(ValueError, match=r"lanes = 0 is not allowed"):
+        warm_up(lanes=[0])  # refused before anything runs, with or without numba
+
+
+@pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
+def test_cli_lanes_warms_only_that_width(capsys, caplog):
+    caplog.set_level(logging.INFO, logger="vbi_env.core.warmup")
+    assert main(["--vehicle", "foton-dumper", "--lanes", "1"]) == 0
+    logged = " ".join(r.getMessage() for r in caplog.records)
+    assert "1 lane(s) x 3 axle(s)" in logged
+    assert f"{kernels.LANES} lane(s)" not in logged
+    assert "1 kernel variant(s) ready" in capsys.readouterr().out
+
+
 @pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
 def test_warm_up_runs_each_variant_once_and_marks_it_used():
     done = warm_up(["foton-dumper-rigid"])

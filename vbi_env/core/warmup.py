@@ -24,7 +24,7 @@ from vbi_env.core import kernels
 from vbi_env.core.simulate import simulate
 from vbi_env.core.vehicle import build_vehicle
 
-__all__ = ["DEFAULT_VEHICLES", "KernelVariant", "kernel_variants", "warm_up"]
+__all__ = ["DEFAULT_VEHICLES", "LANE_WIDTHS", "KernelVariant", "kernel_variants", "warm_up"]
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +35,9 @@ DEFAULT_VEHICLES = (presets.DEFAULT_VEHICLE, presets.DEFAULT_RIGID_VEHICLE)
 #: crossings per warm-up batch for each lane count: one crossing runs one-lane blocks, a
 #: batch of LANES crossings one full block (kernels.plan)
 _BATCH_OF_LANES = {1: 1, kernels.LANES: kernels.LANES}
+
+#: the block widths (crossings) the kernel compiles a variant for
+LANE_WIDTHS = tuple(sorted(_BATCH_OF_LANES))
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,9 @@ class KernelVariant:
     vehicle: str
 
 
-def kernel_variants(vehicles: Iterable[str] | None = None) -> list[KernelVariant]:
+def kernel_variants(
+    vehicles: Iterable[str] | None = None, lanes: Iterable[int] | None = None
+) -> list[KernelVariant]:
     """Return the kernel variants that the given vehicle presets need.
 
     Parameters
@@ -64,20 +69,33 @@ def kernel_variants(vehicles: Iterable[str] | None = None) -> list[KernelVariant
     vehicles : iterable of str, optional
         Vehicle preset names (default: :data:`DEFAULT_VEHICLES`; every library vehicle is
         ``vbi_env.presets.VEHICLE_PRESETS``).
+    lanes : iterable of int, optional
+        The block widths to include: 1 (a single env, a small batch) and/or
+        :data:`~vbi_env.core.kernels.LANES` (a wide batch); default both.
 
     Returns
     -------
     list of KernelVariant
-        One per (lanes, axle count), lanes 1 and :data:`~vbi_env.core.kernels.LANES`.
+        One per (lanes, axle count).
+
+    Raises
+    ------
+    ValueError
+        If a lane count is not one the kernel compiles.
     """
+    widths = list(LANE_WIDTHS) if lanes is None else sorted(set(lanes))
+    for width in widths:
+        if width not in LANE_WIDTHS:
+            raise ValueError(
+                f"lanes = {width!r} is not allowed: the kernel's blocks are "
+                f"{list(LANE_WIDTHS)} crossings wide"
+            )
     names = list(DEFAULT_VEHICLES) if vehicles is None else list(vehicles)
     by_axles: dict[int, str] = {}
     for name in names:
         by_axles.setdefault(build_vehicle(name).n_axles, name)
     return [
-        KernelVariant(lanes, n, name)
-        for n, name in sorted(by_axles.items())
-        for lanes in sorted(_BATCH_OF_LANES)
+        KernelVariant(lanes, n, name) for n, name in sorted(by_axles.items()) for lanes in widths
     ]
 
 
@@ -96,7 +114,7 @@ def _compile(variant: KernelVariant) -> float:
 
 
 def warm_up(
-    vehicles: Iterable[str] | None = None, jobs: int = 1
+    vehicles: Iterable[str] | None = None, jobs: int = 1, lanes: Iterable[int] | None = None
 ) -> list[tuple[KernelVariant, float]]:
     """Compile (or load) every kernel variant of ``vehicles`` now.
 
@@ -112,6 +130,9 @@ def warm_up(
         compiles in a worker process and writes numba's cache; this process then loads every
         variant once more, which recompiles any whose cache entry a concurrent writer lost
         (numba updates a function's cache index by read-modify-write).
+    lanes : iterable of int, optional
+        Only these block widths (:func:`kernel_variants`); default 1 and
+        :data:`~vbi_env.core.kernels.LANES`.
 
     Returns
     -------
@@ -121,10 +142,10 @@ def warm_up(
     """
     if int(jobs) != jobs or jobs < 1:
         raise ValueError(f"jobs = {jobs!r} is not allowed: must be an integer >= 1")
+    variants = kernel_variants(vehicles, lanes)
     if not kernels.AVAILABLE:
         log.info("numba is not installed: nothing to compile")
         return []
-    variants = kernel_variants(vehicles)
     if jobs > 1 and len(variants) > 1:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(min(int(jobs), len(variants)), mp_context=context) as pool:
