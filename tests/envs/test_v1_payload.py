@@ -119,3 +119,24 @@ def test_vehicles_without_a_payload_model():
         gym.make("vbi/SpeedControl-v1", vehicle=custom)
     env = gym.make("vbi/SpeedControl-v1", vehicle=custom, payload=PAYLOADS["foton-dumper-rigid"])
     assert env.unwrapped.task.models[0].vehicle.total_mass == pytest.approx(12000.0)
+
+
+def test_level_references_are_each_levels_own_static_reference():
+    """The payload levels' R_S,ref, evaluated on one set of influence lines, equal each
+    level's model on its own, bit for bit, and scale with the loads."""
+    from vbi_env.envs.observation import static_reference
+
+    task = gym.make("vbi/SpeedControl-v1").unwrapped.task
+    assert len(task.models) == 3
+    path = (task.start_position, task.exit_position)
+    own = np.array([static_reference(m, *path) for m in task.models])
+    assert np.array_equal(task.level_reference, own)
+    assert len(np.unique(own[:, 0])) == 3  # the levels differ
+    model = task.models[0]
+    single = static_reference(model, *path, static_loads=model.static_loads)
+    assert single.shape == (model.n_monitor,)
+    assert np.array_equal(single, own[0])
+    # linear in the loads: doubling every load doubles each maximum exactly
+    assert np.array_equal(
+        static_reference(model, *path, static_loads=[2 * model.static_loads]), 2 * own[:1]
+    )

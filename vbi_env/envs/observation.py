@@ -140,7 +140,9 @@ class ObservationLayout:
         return np.asarray(observation, dtype=np.float64) * np.asarray(self.scale)
 
 
-def static_reference(model, x_start: float, x_end: float, spacing: float = 0.01) -> np.ndarray:
+def static_reference(
+    model, x_start: float, x_end: float, spacing: float = 0.01, static_loads=None
+) -> np.ndarray:
     """Largest |static deflection| at each monitored point along a path.
 
     Parameters
@@ -151,23 +153,29 @@ def static_reference(model, x_start: float, x_end: float, spacing: float = 0.01)
         Front-axle positions (m) where the path starts and ends.
     spacing : float
         Sampling step of the front-axle position (m).
+    static_loads : array_like, optional
+        Static axle loads (N) on the model's axles: (n,), or (L, n) for L load cases of the
+        same axles (e.g. a truck's payload levels), whose influence lines are evaluated once;
+        default the model's own ``static_loads``.
 
     Returns
     -------
     numpy.ndarray
-        (n_monitor,) largest |static deflection| (m): the R_S of a complete crossing, known in
-        advance (docs/model.md §8).
+        (n_monitor,) largest |static deflection| (m), (L, n_monitor) for L load cases: the
+        R_S of a complete crossing, known in advance (docs/model.md §8).
     """
+    loads = model.static_loads if static_loads is None else np.asarray(static_loads, dtype=float)
+    W = np.atleast_2d(loads)
     xs = np.arange(x_start, x_end + spacing, spacing)
     nm = model.n_monitor
-    W = model.static_loads
-    out = np.zeros(nm)
+    out = np.zeros((len(W), nm))
     for start in range(0, len(xs), 4096):  # bounded memory
         X = xs[start : start + 4096, None] - model.vehicle.axle_offsets
         _, _, il, _ = model.shapes_at(X)
-        static = np.einsum("xnc,n->xc", il[..., :nm], W)
-        np.maximum(out, np.abs(static).max(axis=0), out=out)
-    return out
+        for case, w in zip(out, W, strict=True):
+            static = np.einsum("xnc,n->xc", il[..., :nm], w)
+            np.maximum(case, np.abs(static).max(axis=0), out=case)
+    return out if loads.ndim == 2 else out[0]
 
 
 def vehicle_dof_names(vehicle) -> list[str]:

@@ -115,9 +115,13 @@ class RigidControlTask(TaskFaces):
         self.lanes = PayloadLanes(
             self.models, roughest, B, x_min=self.plan.x_min, x_max=self.plan.x_max
         )
-        #: R_S,ref of the complete crossing per payload level and monitor (m)
-        self.level_reference = np.array(
-            [static_reference(mm, self.start_position, self.exit_position) for mm in self.models]
+        #: R_S,ref of the complete crossing per payload level and monitor (m): the levels
+        #: share the axles, the bridge and the monitors, and differ in their static loads
+        self.level_reference = static_reference(
+            m,
+            self.start_position,
+            self.exit_position,
+            static_loads=[mm.static_loads for mm in self.models],
         )
         self.static_reference = self.level_reference[-1]
         self.deflection_scale = float(self.static_reference.max())
