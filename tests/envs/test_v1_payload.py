@@ -140,3 +140,5 @@ def test_level_references_are_each_levels_own_static_reference():
     assert np.array_equal(
         static_reference(model, *path, static_loads=[2 * model.static_loads]), 2 * own[:1]
     )
+    with pytest.raises(ValueError, match=r"static_loads of shape \(2,\) is not allowed"):
+        static_reference(model, *path, static_loads=[1.0, 2.0])

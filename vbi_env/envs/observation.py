@@ -163,8 +163,19 @@ def static_reference(
     numpy.ndarray
         (n_monitor,) largest |static deflection| (m), (L, n_monitor) for L load cases: the
         R_S of a complete crossing, known in advance (docs/model.md §8).
+
+    Raises
+    ------
+    ValueError
+        If ``static_loads`` does not hold one load per axle.
     """
     loads = model.static_loads if static_loads is None else np.asarray(static_loads, dtype=float)
+    n = model.n_axles
+    if loads.ndim not in (1, 2) or loads.shape[-1] != n:
+        raise ValueError(
+            f"static_loads of shape {loads.shape} is not allowed: must be ({n},) or (L, {n}), "
+            "one load (N) per axle of the model"
+        )
     W = np.atleast_2d(loads)
     xs = np.arange(x_start, x_end + spacing, spacing)
     nm = model.n_monitor
