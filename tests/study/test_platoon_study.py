@@ -83,3 +83,42 @@ def test_bad_platoons_are_refused_before_anything_runs(platoons, names, tmp_path
         run_study({"study": {**SMALL, "platoons": platoons}}, out=tmp_path / "x")
     assert names in str(err.value)
     assert not (tmp_path / "x").exists()
+
+
+def test_the_headway_figure_draws_each_platoons_mean_daf(tmp_path, monkeypatch):
+    """What the figure draws (captured as it is saved): per vehicle count and level, the mean
+    1+IM of the runs at each headway, and the one truck alone as a dashed line; none when no
+    platoon has more than one vehicle."""
+    import matplotlib.figure
+
+    from vbi_env.study.platoon_report import write_platoon_files
+
+    far = {"vehicles": ["foton-dumper"] * 2, "headway": 25.0}
+    cfg = {"study": {**SMALL, "platoons": [ONE, TWO, far]}, "env": ENV}
+    result = run_study(cfg, progress=False, figures=False)
+    drawn = []
+    save = matplotlib.figure.Figure.savefig
+
+    def capture(fig, path, **kw):
+        drawn.extend((line.get_linestyle(), *line.get_data()) for line in fig.axes[0].lines)
+        return save(fig, path, **kw)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", capture)
+    files = write_platoon_files(result, tmp_path)
+    assert [f.name for f in files] == ["platoons.csv", "report.md", "fig_platoon_headway.png"]
+    assert files[2].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    runs = result.runs
+    (style, x, y), (dashed, _, alone) = drawn
+    assert style == "-" and list(x) == [10.0, 25.0]
+    expected = [
+        runs[runs.platoon == p].daf.mean() for p in ("2x-foton-dumper-10m", "2x-foton-dumper-25m")
+    ]
+    assert list(y) == pytest.approx(expected, rel=1e-15)
+    assert dashed == "--" and alone[0] == pytest.approx(runs[runs.vehicles == 1].daf.mean())
+    # only one truck: no figure to draw
+    single = run_study(
+        {"study": {**SMALL, "platoons": [ONE]}, "env": ENV}, progress=False, figures=False
+    )
+    (tmp_path / "one").mkdir()
+    names = [f.name for f in write_platoon_files(single, tmp_path / "one")]
+    assert names == ["platoons.csv", "report.md"]
