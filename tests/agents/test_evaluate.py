@@ -154,6 +154,9 @@ def test_test_seeds_must_not_overlap_the_training_seeds():
         (["--env-config", "{bad"], "is not valid JSON"),
         (["--env-config", '{"sped": 3}'], "unknown key 'sped'"),
         (["--policies", "constant-speed-40", "--tasks", "speed-control"], "speed = 40 m/s"),
+        (["--seeds", "10001", "--episodes", "3"], "give either --seeds or --episodes"),
+        (["--batch-size", "0"], "--batch-size 0 is not allowed: must be >= 1"),
+        (["--threads", "0"], "--threads 0 is not allowed: must be >= 1"),
     ],
 )
 def test_bad_input_is_named(tmp_path, capsys, argv, message):
@@ -169,3 +172,37 @@ def test_missing_model_files_are_named(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"model file {tmp_path / 'sac_braking.zip'} not found" in err
     assert "train_speed_agent.py --algo sac --task braking" in err
+
+
+def test_the_sweep_the_figures_and_the_episodes_from_the_command_line(tmp_path, capsys):
+    """--sweep-out, --plot, --trajectories and --episodes-out: one sweep row per constant
+    speed of the task, each recomputed from its own episodes, and the comparison printed."""
+    from agents.evaluate import SWEEP_SPEEDS
+
+    files = {k: tmp_path / f"{k}.{ext}" for k, ext in
+             (("out", "csv"), ("sweep", "csv"), ("episodes", "csv"), ("plot", "png"),
+              ("trajectories", "png"))}  # fmt: skip
+    argv = ["--tasks", "braking", "--policies", "rule-based", "--episodes", "2",
+            "--out", str(files["out"]), "--sweep-out", str(files["sweep"]),
+            "--episodes-out", str(files["episodes"]), "--plot", str(files["plot"]),
+            "--trajectories", str(files["trajectories"])]  # fmt: skip
+    assert main(argv) == 0
+    sweep = _read(files["sweep"])
+    speeds = SWEEP_SPEEDS["braking"]
+    assert [r["policy"] for r in sweep] == [f"constant-speed-{v:g}" for v in speeds]
+    assert all(int(r["episodes"]) == 2 and r["task"] == "braking" for r in sweep)
+    seeds = benchmark_seeds(2)
+    row = sweep[3]
+    eps = run_episodes(make_policy(row["policy"], "braking"), "braking", seeds)
+    assert float(row["daf_mean"]) == pytest.approx(eps["daf"].mean(), rel=1e-5)
+    assert float(row["return_mean"]) == pytest.approx(eps["return"].mean(), rel=1e-5)
+    episodes = _read(files["episodes"])
+    assert len(episodes) == 2 * (1 + len(speeds))  # the rule-based policy's and the sweep's
+    assert {e["policy"] for e in episodes} == {"rule-based", *(r["policy"] for r in sweep)}
+    for name in ("plot", "trajectories"):
+        assert files[name].read_bytes().startswith(b"\x89PNG")
+    # the comparison printed names the sweep's best constant speed by return
+    best = max(sweep, key=lambda r: float(r["return_mean"]))["policy"]
+    printed = capsys.readouterr().out
+    assert "| best constant speed (return) |" in printed
+    assert "| braking | rule-based | " in printed and f"| {best} (" in printed
