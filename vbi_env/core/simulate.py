@@ -36,6 +36,7 @@ from vbi_env.config import (
 )
 from vbi_env.config.platoon import with_headway
 from vbi_env.core.plan import build_model, check_monitors, plan_crossing
+from vbi_env.core.reproducibility import REPRODUCIBILITY_RTOL
 from vbi_env.core.response import RECORDABLE, vehicle_accelerations
 from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
@@ -54,13 +55,6 @@ MAX_CHUNK_STEPS = 100_000
 
 #: BLAS threads inside ``simulate`` unless its ``blas_threads`` says otherwise.
 DEFAULT_BLAS_THREADS = 1
-
-#: Relative agreement of the same crossings computed on different paths or BLAS thread
-#: counts (models built under 1 and 2 threads, 1200 crossings of the paper's and a simply
-#: supported bridge, G_d 32e-6/512e-6/8192e-6 m^3, 5 and 20 m/s: at most 6.6e-9 in a DAF,
-#: 6.7e-9 in a deflection, 1.3e-8 of the static axle load in the smallest tyre force;
-#: margin 7 or more).
-REPRODUCIBILITY_RTOL = 1e-7
 
 
 @contextlib.contextmanager
