@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import importlib.util
 import time
 from pathlib import Path
 
@@ -27,6 +26,17 @@ from scipy.signal import welch
 import vbi_env
 from vbi_env.core import build_bridge, build_road, build_vehicle
 from vbi_env.core.actuator import LongitudinalActuator
+from vbi_env.core.analytic import (
+    FRYBA_BEAM,
+    FRYBA_FLEXURAL_RIGIDITY,
+    FRYBA_LENGTH,
+    FRYBA_MASS_PER_LENGTH,
+    fryba_vehicle,
+    modal_crossing_deflection,
+    modal_series_daf,
+    natural_frequency,
+    static_midspan_deflection,
+)
 from vbi_env.core.constants import GRAVITY
 from vbi_env.core.reference import reference_crossing
 from vbi_env.core.road import _grid_values
@@ -152,27 +162,29 @@ def section_statics(doc: Doc) -> None:
 
 
 def section_fryba(doc: Doc) -> None:
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "core"))
-    from test_moving_force import BEAM, F1, FORCE, L, modal_series_daf
-
+    beam = {
+        "length": FRYBA_LENGTH,
+        "flexural_rigidity": FRYBA_FLEXURAL_RIGIDITY,
+        "mass_per_length": FRYBA_MASS_PER_LENGTH,
+    }
+    first_frequency = natural_frequency(1, **beam)
+    force = fryba_vehicle(GRAVITY)
     ref = reference_table("fryba_moving_force")
     rows, ours = [], []
     for r in ref.itertuples():
-        v = r.alpha * 2 * F1 * L
+        v = r.alpha * 2 * first_frequency * FRYBA_LENGTH
         res = vbi_env.simulate(
-            BEAM,
-            FORCE,
+            FRYBA_BEAM,
+            force,
             None,
             v,
-            dt=(L / v) / 4000,
+            dt=(FRYBA_LENGTH / v) / 4000,
             modes=None,
             interaction=False,
-            monitor=[L / 2],
+            monitor=[FRYBA_LENGTH / 2],
             record=(),
         )
-        own = modal_series_daf(r.alpha)
+        own = modal_series_daf(r.alpha, **beam)
         ours.append(res.daf[0])
         rows.append((r.alpha, r.daf, own, res.daf[0], res.daf[0] / r.daf - 1))
     doc.add("## 3. Moving constant force (Frýba)\n")
@@ -194,7 +206,8 @@ def section_fryba(doc: Doc) -> None:
     )
     al = np.linspace(0.02, 1.1, 80)
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(al, [modal_series_daf(a, 100, 8001) for a in al], "-", label="modal series")
+    series = [modal_series_daf(a, **beam, n_modes=100, n_times=8001) for a in al]
+    ax.plot(al, series, "-", label="modal series")
     ax.plot(ref.alpha, ref.daf, "o", label="reference table (computed, 200 modes)")
     ax.plot(ref.alpha, ours, "x", ms=9, label="vbi_env FE")
     ax.set(xlabel="α = v / (2 f₁ L)", ylabel="DAF", title="Moving force on a simply supported beam")
@@ -308,16 +321,20 @@ def section_reference(doc: Doc) -> None:
     )
     d = np.abs(res.deflection[0, :, 0] - ref.deflection[:, 0]).max() / np.abs(ref.deflection).max()
     c = np.abs(res.contact_force[0] - ref.contact_force).max() / np.abs(ref.contact_force).max()
+    bound = 10.0 ** np.ceil(np.log10(max(d, c)))
     doc.add("## 6. Batched modal solver against the dense reference solver\n")
     doc.add(
         "`vbi_env.core.reference` assembles the coupled FE + vehicle matrices densely at every "
         "step in physical coordinates and solves them with Newmark (the paper's formulation, "
         f"Eqs. 10–30); it took {t_ref:.1f} s for one crossing of the paper case (class C, seed 0). "
         "The production solver (modal coordinates, first-order trapezoidal form, low-rank "
-        f"coupling) with all modes agrees to {d:.1e} in the midspan deflection history and "
-        f"{c:.1e} in the contact forces (relative to their peaks); DAF {res.daf[0]:.9f} vs "
-        f"{ref.daf:.9f}. The residual is the road table's interpolation (exact harmonic sums in "
-        "the reference, quintic Hermite on an exact grid in the solver)."
+        f"coupling) with all modes agrees to better than {bound:.0e} of the peaks in the midspan "
+        "deflection history and in the contact forces; DAF "
+        f"{res.daf[0]:.9f} vs {ref.daf:.9f}. The residual is rounding and the road table's "
+        "interpolation (exact harmonic sums in the reference, quintic Hermite on an exact grid in "
+        "the solver); its digits move between machines (measured 1.4e-9 and 4.5e-9 on an Intel "
+        "Xeon with OpenBLAS's SkylakeX kernels, 8.4e-9 and 4.6e-9 on an AMD EPYC with its Haswell "
+        "kernels), so the bound is what is printed: the next power of ten above both."
     )
 
 
@@ -423,15 +440,6 @@ def section_speed(doc: Doc) -> None:
 RIGID_PRESETS = ("foton-dumper-rigid", "two-axle-truck", "hs20-44", "five-axle-semitrailer")
 
 
-def _modal_reference():
-    """tests/core/modal_reference.py: the independent modal solution written for the tests."""
-    path = Path(__file__).resolve().parents[1] / "tests" / "core" / "modal_reference.py"
-    spec = importlib.util.spec_from_file_location("modal_reference", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def section_rigid(doc: Doc) -> None:
     """Rigid-body vehicles (docs/model.md §6): the library's static loads and modes, a
     two-axle truck on a beam against an independent modal solution, convergence, braking."""
@@ -458,7 +466,6 @@ def section_rigid(doc: Doc) -> None:
     )
     doc.add(table(["preset", "axle loads", "f (Hz)", "zeta (body)"], rows))
     # a two-axle rigid truck at 20 m/s on the undamped simply supported beam
-    mr = _modal_reference()
     truck = copy.deepcopy(vbi_env.presets.vehicle_preset("two-axle-truck"))
     v = build_vehicle(truck)
     beam = {"preset": "simply-supported", "damping": {"ratio": 0.0}}
@@ -468,23 +475,23 @@ def section_rigid(doc: Doc) -> None:
     speed = 20.0
     res = vbi_env.simulate(beam, truck, None, speed, record=("deflection",))
     K, C = v.stiffness, v.damping
-    ref = mr.crossing(
-        L=L,
-        EI=EI,
+    ref = modal_crossing_deflection(
+        length=L,
+        flexural_rigidity=EI,
         mass_per_length=m_bar,
         n_modes=6,
-        M=v.mass_matrix,
-        K=K,
-        C=C,
-        contact=v.contact_dof,
-        kt=v.contact_stiffness,
-        ct=v.contact_damping,
-        offsets=v.axle_offsets,
-        loads=v.static_axle_loads,
+        mass_matrix=v.mass_matrix,
+        stiffness_matrix=K,
+        damping_matrix=C,
+        contact_dof=v.contact_dof,
+        tyre_stiffness=v.contact_stiffness,
+        tyre_damping=v.contact_damping,
+        axle_offsets=v.axle_offsets,
+        axle_loads=v.static_axle_loads,
         speed=speed,
-        t_eval=res.time,
+        times=res.time,
     )
-    static = mr.midspan_static(
+    static = static_midspan_deflection(
         speed * res.time[:, None] - v.axle_offsets, v.static_axle_loads, L, EI
     )
     daf_ref = ref.max() / static.max()
@@ -492,7 +499,7 @@ def section_rigid(doc: Doc) -> None:
     doc.add(
         f"**Two-axle rigid truck on a simply supported beam** (`two-axle-truck`, 20 m/s, the "
         f"`simply-supported` span undamped): DAF {res.daf[0]:.5f} against {daf_ref:.5f} from "
-        f"the independent modal solution (`tests/core/modal_reference.py`: exact beam modes, "
+        f"the independent modal solution (`vbi_env/core/analytic.py`: exact beam modes, "
         f"DOP853, mode-acceleration correction), a difference of "
         f"{abs(res.daf[0] / daf_ref - 1) * 100:.3f} %; the midspan deflection histories differ "
         f"by at most {peak * 100:.3f} % of the peak."

@@ -23,8 +23,11 @@ import pytest
 
 import vbi_env
 from vbi_env.config import RoadConfig, SolverConfig
+from vbi_env.core.reproducibility import printed_matches
 from vbi_env.envs import ENV_SPECS
 from vbi_env.study import RUN_COLUMNS, preset
+
+pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
 
 REPO = Path(__file__).resolve().parents[1]
 README = REPO / "README.md"
@@ -49,9 +52,26 @@ def table_after(doc: str, heading: str) -> list[list[str]]:
 
 
 def close(doc_value: str, value: float) -> bool:
-    """``doc_value`` is ``value`` rounded to the decimals the doc shows."""
-    decimals = len(doc_value.split(".")[1]) if "." in doc_value else 0
-    return abs(float(doc_value) - value) <= 0.5 * 10.0**-decimals * (1 + 1e-9) + 1e-12
+    """``doc_value`` is ``value`` as the doc prints it, within half a unit of its last digit
+    plus what the value may move across machines (the reproducibility policy:
+    ``vbi_env.core.reproducibility.printed_matches``, ``REPRODUCIBILITY_RTOL`` of the value)."""
+    return printed_matches(doc_value, value)
+
+
+#: A number as a doc prints it (sign, digits, fraction, exponent).
+_PRINTED = r"[-+−]?\d+(?:\.\d+)?(?:[eE][-+−]?\d+)?"
+
+
+def says(doc: str, template: str, *values: float) -> bool:
+    """``doc`` contains ``template`` with each ``{}`` a printed number that is its value (as
+    ``close`` compares them: the reproducibility policy, not the characters)."""
+    parts = template.split("{}")
+    assert len(parts) == len(values) + 1, template
+    pattern = re.escape(parts[0]) + "".join(f"({_PRINTED})" + re.escape(part) for part in parts[1:])
+    return any(
+        all(close(m.group(i + 1), v) for i, v in enumerate(values))
+        for m in re.finditer(pattern, doc)
+    )
 
 
 def csv_rows(path: Path) -> list[dict[str, str]]:
@@ -132,34 +152,33 @@ def test_readme_table3_framing_recomputed():
     mean = {g: our_table3("iso", g * 1e-6)[0].mean() for g in (0, 512, 2048, 8192)}
     flat = " ".join(readme.split())
     for g in (512, 8192):
-        assert f"S_r = {g}: {mean[g]:.3f} against {float(paper[g]['mean']):.3f}" in flat
-    assert f"the smooth road gives {mean[0]:.3f} against {float(paper[0]['mean']):.2f}" in flat
+        assert says(flat, f"S_r = {g}: {{}} against {{}}", mean[g], float(paper[g]["mean"]))
+    assert says(flat, "the smooth road gives {} against {}", mean[0], float(paper[0]["mean"]))
     ratios = [mean[g] / float(paper[g]["mean"]) for g in (512, 2048, 8192)]
-    assert f"{min(ratios):.1f}–{max(ratios):.1f} times the paper's" in flat
+    assert says(flat, "{}–{} times the paper's", min(ratios), max(ratios))
     ours = [our_table3("paper-angular", g * 1e-6)[0].std(ddof=1) for g in (512, 2048, 8192)]
     theirs = [paper[g]["std"] for g in (512, 2048, 8192)]
-    quoted = f"std {', '.join(f'{s:.3f}' for s in ours)} against {', '.join(theirs)}"
-    assert quoted in flat
+    assert says(flat, f"std {{}}, {{}}, {{}} against {', '.join(theirs)}", *ours)
 
 
 def test_quick_tour_numbers():
     readme = " ".join(text(README).split())
     res = vbi_env.simulate(road="C", speed=10.0, seeds=range(100))
-    assert f"1 + IM at the midspan of span 1: {res.daf.mean():.3f} {res.daf.std():.3f}" in readme
+    assert says(readme, "1 + IM at the midspan of span 1: {} {}", res.daf.mean(), res.daf.std())
     assert vbi_env.build_road("C").config.gd == pytest.approx(256e-6, rel=1e-12)
     assert "G_d = 256e-6 m³" in readme
     upper = our_table3("iso", 512e-6)[0].mean()
     upper_text = 'road={"gd": 512e-6} or {"class": "C", "class_value": "upper"}'
-    assert f"{upper_text}, mean {upper:.3f}" in readme
+    assert says(readme, f"{upper_text}, mean {{}}", upper)
     upper_class = vbi_env.build_road({"class": "C", "class_value": "upper"}).config.gd
     assert upper_class == pytest.approx(512e-6, rel=1e-12)
     bridge = vbi_env.build_bridge("nguyen-tri-phuong")
-    freqs = " ".join(f"{f:.3f}" for f in bridge.natural_frequencies(5))
-    assert f"print(bridge.natural_frequencies(5)) # Hz: {freqs}" in readme
+    freqs = bridge.natural_frequencies(5)
+    assert says(readme, "print(bridge.natural_frequencies(5)) # Hz: {} {} {} {} {}", *freqs)
     w = bridge.static_deflection([11.175], [245e3], 11.175)
-    assert f"# m, downward: {w:.5f}" in readme
+    assert says(readme, "# m, downward: {}", float(np.squeeze(w)))
     envs = " ".join(text(DOCS / "envs.md").split())
-    assert f'mean 1 + IM is {res.daf.mean():.3f} for `road="C"` and {upper:.3f}' in envs
+    assert says(envs, 'mean 1 + IM is {} for `road="C"` and {}', res.daf.mean(), upper)
 
 
 # ---------------------------------------------------------------- defaults
@@ -191,10 +210,10 @@ def test_observation_scales_and_episode_length_in_envs_md():
     scale = dict(zip(layout.names, layout.scale, strict=True))
     deflection = scale["deflection@11.175m"]
     assert f"{layout.size} entries for the defaults" in envs
-    assert f"({deflection * 1e3:.2f} mm for the defaults)" in envs
-    assert f"({deflection * 2 * np.pi * f1:.3f} m/s; f1 = {f1:.2f} Hz)" in envs
+    assert says(envs, "({} mm for the defaults)", deflection * 1e3)
+    assert says(envs, "({} m/s; f1 = {} Hz)", deflection * 2 * np.pi * f1, f1)
     assert scale["deflection_rate@11.175m"] == pytest.approx(deflection * 2 * np.pi * f1)
-    assert f"deck length L ({scale['position']:.1f} m)" in envs
+    assert says(envs, "deck length L ({} m)", scale["position"])
     assert f"| speed (m/s) | {scale['speed']:g} m/s |" in envs
     assert {scale[n] for n in layout.names if n.endswith("_displacement")} == {0.01}
     assert {scale[n] for n in layout.names if n.endswith("_velocity")} == {0.1}

@@ -17,6 +17,9 @@ import pytest
 import vbi_env
 from tests.test_docs_numbers import DOCS, close, text
 from vbi_env.core.constants import GRAVITY
+from vbi_env.core.reproducibility import REPRODUCIBILITY_RTOL, printed_matches
+
+pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
 
 
 def validation() -> str:
@@ -35,11 +38,13 @@ def table(doc: str, header: str) -> list[list[str]]:
     return rows
 
 
-def close_sci(doc_value: str, value: float) -> bool:
-    """``doc_value`` (like ``6.8e-05`` or ``+2.63e-08``) is ``value`` rounded as printed."""
-    mantissa, exponent = doc_value.split("e")
-    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
-    return abs(float(doc_value) - value) <= 0.5 * 10.0 ** (int(exponent) - decimals) * (1 + 1e-9)
+def close_sci(doc_value: str, value: float, atol: float = REPRODUCIBILITY_RTOL) -> bool:
+    """``doc_value`` (like ``6.8e-05`` or ``+2.63e-08``) is ``value`` as printed, across machines.
+
+    ``value`` is a relative error (a ratio minus one), so what it may move across machines is
+    absolute: the ratio's ``REPRODUCIBILITY_RTOL`` unless the caller states a tighter bound.
+    """
+    return printed_matches(doc_value, value, rtol=0.0, atol=atol)
 
 
 def test_simply_supported_frequencies_table():
@@ -61,9 +66,15 @@ def test_simply_supported_frequencies_table():
     n = np.arange(1, 6)
     exact = (n * np.pi / L) ** 2 * np.sqrt(E * inertia / (rho * area)) / (2 * np.pi)
     fe = bridge.natural_frequencies(5)
-    for row, fx, ff in zip(rows, exact, fe, strict=True):
+    # what an FE frequency may move across machines: LAPACK's backward error of the generalized
+    # eigenproblem is about eps * lambda_max for every eigenvalue, so eigenvalue i carries a
+    # relative error up to eps * lambda_max / lambda_i (its frequency half of it): 7e-9 for
+    # mode 1 here (measured between OpenBLAS kernel sets: 1e-10)
+    eigenvalues = (2 * np.pi * bridge.natural_frequencies()) ** 2
+    bound = np.finfo(float).eps * eigenvalues.max() / eigenvalues[:5]
+    for row, fx, ff, tol in zip(rows, exact, fe, bound, strict=True):
         assert close(row[1], fx) and close(row[2], ff), row
-        assert close_sci(row[3], ff / fx - 1), row
+        assert close_sci(row[3], ff / fx - 1, atol=tol), row
     # the doc's acceptance: within 0.1 %; measured at most 1.6e-5 (mode 5)
     np.testing.assert_allclose(fe, exact, rtol=5e-5)
 
@@ -80,7 +91,9 @@ def test_default_modal_reduction_rows():
         err = abs(red.daf[0] / full.daf[0] - 1)
         err_m = abs(red.daf_moment[0, 0] / full.daf_moment[0, 0] - 1)
         printed = rows[("smooth", "auto (14)", str(corr))]
-        assert close_sci(printed[0], err) and close_sci(printed[1], err_m), (corr, err, err_m)
+        # a ratio of two DAFs, each within REPRODUCIBILITY_RTOL across machines
+        tol = 2 * REPRODUCIBILITY_RTOL
+        assert close_sci(printed[0], err, tol) and close_sci(printed[1], err_m, tol), (corr, err)
 
 
 def test_road_target_variances():
@@ -93,7 +106,7 @@ def test_road_target_variances():
     for row, cfg in zip(
         rows, ({"class": "C"}, {"gd": 256e-6, "convention": "paper-angular"}), strict=True
     ):
-        assert close_sci(row[1], vbi_env.build_road(cfg).variance), row
+        assert printed_matches(row[1], vbi_env.build_road(cfg).variance), row
     # class C (G_d = 256e-6 m^3, n0 = 0.1 cycle/m, w = 2) over 0.011-2.83 cycle/m: 2.318e-4
     # exact; the 1000-band midpoint sum is 5.4e-3 below it (tests/core/test_road.py)
     exact = 256e-6 * 0.1**2 * (1 / 0.011 - 1 / 2.83)
@@ -123,9 +136,9 @@ def test_rigid_vehicle_table_and_two_axle_numbers():
     assert set(rows) == {"foton-dumper-rigid", "two-axle-truck", "hs20-44", "five-axle-semitrailer"}
     for name, (loads, freqs, zetas) in rows.items():
         v = vbi_env.build_vehicle(name)
-        assert loads == ", ".join(f"{w / 1000:.1f}" for w in v.static_axle_loads), name
-        assert freqs == ", ".join(f"{x:.2f}" for x in v.natural_frequencies()[:3]), name
-        assert zetas == ", ".join(f"{x:.2f}" for x in v.damping_ratios()[:2]), name
+        assert all_printed(loads, v.static_axle_loads / 1000), name
+        assert all_printed(freqs, v.natural_frequencies()[:3]), name
+        assert all_printed(zetas, v.damping_ratios()[:2]), name
     # two-axle truck: lever rule of the 16.2 t body (6.3 t of it on the front axle) plus the
     # axle masses 0.7 t and 1.1 t
     assert loads_of("two-axle-truck") == pytest.approx(
@@ -142,6 +155,12 @@ def test_rigid_vehicle_table_and_two_axle_numbers():
     beam = {"preset": "simply-supported", "damping": {"ratio": 0.0}}
     daf = vbi_env.simulate(beam, "two-axle-truck", None, 20.0, record=(), backend="numpy").daf[0]
     assert close(conv[0][2], daf)
+
+
+def all_printed(cell: str, values: np.ndarray) -> bool:
+    """A cell like ``"68.7, 107.9"`` prints ``values``, one number each (``printed_matches``)."""
+    printed = cell.split(", ")
+    return len(printed) == len(values) and all(map(printed_matches, printed, values))
 
 
 def loads_of(name: str) -> np.ndarray:

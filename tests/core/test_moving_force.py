@@ -1,12 +1,13 @@
 """Moving constant force on an undamped simply supported beam (Fryba) - analytic checks.
 
 ``vbi_env/data/fryba_moving_force.csv`` is *computed* (the exact 200-mode series of Fryba's
-formula, :func:`modal_series_daf`, rounded to 4 decimals), not transcribed from a publication:
-checking the series against it only pins the file. The independent published checks are the
-single-mode closed form's values: its maximum, 1.743 at alpha = 0.617 (Fryba, *Vibration of
-Solids and Structures under Moving Loads*, 1972, ch. 1: the largest dynamic coefficient of the
-first mode while the force is on the beam, relative to the exact static deflection P L^3 / 48 EI),
-and sqrt(3) at alpha = 0.5 (relative to the first mode's own static deflection 2 P L^3 / pi^4 EI).
+formula, ``vbi_env.core.analytic.modal_series_daf``, rounded to 4 decimals), not transcribed from
+a publication: checking the series against it only pins the file. The independent published
+checks are the single-mode closed form's values: its maximum, 1.743 at alpha = 0.617 (Fryba,
+*Vibration of Solids and Structures under Moving Loads*, 1972, ch. 1: the largest dynamic
+coefficient of the first mode while the force is on the beam, relative to the exact static
+deflection P L^3 / 48 EI), and sqrt(3) at alpha = 0.5 (relative to the first mode's own static
+deflection 2 P L^3 / pi^4 EI).
 """
 
 import numpy as np
@@ -16,77 +17,57 @@ from scipy.optimize import minimize_scalar
 import vbi_env
 from tests.test_docs_numbers import close
 from tests.test_validation_numbers import table, validation
+from vbi_env.core.analytic import (
+    FRYBA_BEAM,
+    FRYBA_FLEXURAL_RIGIDITY,
+    FRYBA_FORCE,
+    FRYBA_LENGTH,
+    FRYBA_MASS_PER_LENGTH,
+    fryba_vehicle,
+    modal_series_daf,
+    natural_frequency,
+)
 from vbi_env.core.constants import GRAVITY
 from vbi_env.study_data import reference_table
 
-L, E, I, RHO, A = 20.0, 3.0e10, 0.4, 2500.0, 1.0  # noqa: E741
-EI, M = E * I, RHO * A
-P = 1.0e5
-F1 = (np.pi / L) ** 2 * np.sqrt(EI / M) / (2 * np.pi)
-
-BEAM = {
-    "spans": [L],
-    "youngs_modulus": E,
-    "density": RHO,
-    "area": A,
-    "second_moment": I,
-    "element_length": 0.5,
-    "damping": {"ratio": 0.0},
+#: Frýba's case (vbi_env/core/analytic.py, shared with scripts/make_validation_docs.py)
+BEAM_PROPERTIES = {
+    "length": FRYBA_LENGTH,
+    "flexural_rigidity": FRYBA_FLEXURAL_RIGIDITY,
+    "mass_per_length": FRYBA_MASS_PER_LENGTH,
 }
-FORCE = {  # a single sprung mass; with interaction off only its weight P matters
-    "axles": [
-        {
-            "body_mass": P / GRAVITY,
-            "axle_mass": 0.0,
-            "suspension_stiffness": 1.0e6,
-            "suspension_damping": 0.0,
-            "tyre_stiffness": None,
-            "tyre_damping": None,
-        }
-    ],
-    "axle_spacing": [],
-}
+FORCE = fryba_vehicle(GRAVITY)
+FIRST_FREQUENCY = natural_frequency(1, **BEAM_PROPERTIES)
 
 
-def modal_series_daf(alpha: float, n_modes: int = 200, n_t: int = 40001) -> float:
-    """Max midspan deflection while the force is on the beam / (P L^3 / 48 EI) (Fryba ch. 1)."""
-    v = alpha * 2 * F1 * L
-    t = np.linspace(0.0, L / v, n_t)
-    w1 = 2 * np.pi * F1
-    Om = np.pi * v / L
-    w = np.zeros_like(t)
-    for k in range(1, n_modes + 1):
-        wk = k * k * w1
-        ak = k * Om / wk
-        if abs(ak - 1.0) < 1e-9:
-            term = 0.5 * (np.sin(wk * t) - wk * t * np.cos(wk * t))
-        else:
-            term = (np.sin(k * Om * t) - ak * np.sin(wk * t)) / (1 - ak * ak)
-        w += 2 * P / (M * L * wk * wk) * term * np.sin(k * np.pi / 2)
-    return float(np.abs(w).max() / (P * L**3 / (48 * EI)))
+def speed_of(alpha: float) -> float:
+    """The force's speed (m/s) at speed parameter alpha = v / (2 f_1 L)."""
+    return alpha * 2 * FIRST_FREQUENCY * FRYBA_LENGTH
 
 
+@pytest.mark.pinned
 @pytest.mark.parametrize("row", list(reference_table("fryba_moving_force").itertuples()), ids=str)
 def test_moving_force_daf_matches_fryba(row):
     alpha, ref = row.alpha, row.daf
-    own = modal_series_daf(alpha)
+    own = modal_series_daf(alpha, **BEAM_PROPERTIES)
     # the committed table is this series rounded to 4 decimals (measured: within 5e-5)
     assert own == pytest.approx(ref, abs=5.1e-5)
-    v = alpha * 2 * F1 * L
-    dt = (L / v) / 4000
+    v = speed_of(alpha)
+    dt = (FRYBA_LENGTH / v) / 4000
     res = vbi_env.simulate(
-        BEAM,
+        FRYBA_BEAM,
         FORCE,
         None,
         v,
         dt=dt,
         modes=None,
         interaction=False,
-        monitor=[L / 2],
+        monitor=[FRYBA_LENGTH / 2],
         record=(),
         backend="numpy",  # the physics; the kernel's agreement is tests/core/test_kernel.py's
     )
-    assert res.max_static_deflection[0, 0] == pytest.approx(P * L**3 / (48 * EI), rel=1e-6)
+    static = FRYBA_FORCE * FRYBA_LENGTH**3 / (48 * FRYBA_FLEXURAL_RIGIDITY)
+    assert res.max_static_deflection[0, 0] == pytest.approx(static, rel=1e-6)
     # measured (docs/validation.md §3): FE against the series within 3e-5 for every alpha
     assert res.daf[0] == pytest.approx(own, rel=1e-4)
     assert res.daf[0] == pytest.approx(ref, rel=1e-4)
@@ -136,17 +117,17 @@ def test_one_mode_fe_model_reproduces_the_single_mode_closed_form(alpha, expecte
     """vbi_env with one FE mode and no static correction is Fryba's single-mode problem (the FE
     mode is the sine to 3e-8 in frequency), its DAF relative to the exact FE static deflection."""
     assert single_mode_daf(alpha) * FIRST_MODE_SHARE == pytest.approx(expected, rel=1e-6)
-    v = alpha * 2 * F1 * L
+    v = speed_of(alpha)
     res = vbi_env.simulate(
-        BEAM,
+        FRYBA_BEAM,
         FORCE,
         None,
         v,
-        dt=(L / v) / 4000,
+        dt=(FRYBA_LENGTH / v) / 4000,
         modes=1,
         static_correction=False,
         interaction=False,
-        monitor=[L / 2],
+        monitor=[FRYBA_LENGTH / 2],
         record=(),
         backend="numpy",
     )

@@ -9,8 +9,11 @@ from vbi_env import ConfigError
 from vbi_env.core import DtWarning, NonFiniteStateError, build_road
 from vbi_env.core.constants import GRAVITY
 from vbi_env.core.plan import build_model
+from vbi_env.core.reproducibility import printed_matches
 from vbi_env.core.simulate import REPRODUCIBILITY_RTOL
 from vbi_env.core.simulator import Simulator
+
+pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
 
 
 def test_paper_bridge_frequencies():
@@ -34,7 +37,7 @@ def test_smooth_road_daf_is_quasi_static():
     # docs/model.md §5: about 1.02, not the paper's 1.12 (speed parameter ~0.05); deterministic:
     # pinned to REPRODUCIBILITY_RTOL (other BLAS builds may round differently)
     assert res.daf[0] == pytest.approx(PAPER_SMOOTH_DAF, rel=REPRODUCIBILITY_RTOL)
-    assert round(res.daf[0], 4) == 1.0162  # as docs/validation.md prints it
+    assert printed_matches("1.0162", res.daf[0])  # as docs/validation.md prints it
     assert res.max_static_deflection[0, 0] == pytest.approx(
         np.abs(res.static_deflection[0, :, 0]).max()
     )

@@ -4,10 +4,10 @@ load transfer from the pitch dynamics."""
 
 import numpy as np
 import pytest
-from modal_reference import crossing, midspan_static
 
 import vbi_env
 from vbi_env.core import GRAVITY, build_road, kernels
+from vbi_env.core.analytic import modal_crossing_deflection, static_midspan_deflection
 from vbi_env.core.plan import build_model
 from vbi_env.core.simulator import Simulator
 
@@ -68,23 +68,23 @@ def test_two_axle_rigid_truck_daf_against_an_independent_modal_solution():
     # 4 modes (half the CPU time of 6): the reference moves by 1.2e-5 in the DAF and 1.0e-4
     # of the peak in the history from 6 modes; measured errors of the model against it: 1.7e-4
     # (DAF) and 5.3e-4 (history), asserted 2e-3
-    ref = crossing(
-        L=L,
-        EI=E * INERTIA,
+    ref = modal_crossing_deflection(
+        length=L,
+        flexural_rigidity=E * INERTIA,
         mass_per_length=RHO * A,
         n_modes=4,
-        M=M,
-        K=K,
-        C=C,
-        contact=[2, 3],
-        kt=KT,
-        ct=CT,
-        offsets=offsets,
-        loads=loads,
+        mass_matrix=M,
+        stiffness_matrix=K,
+        damping_matrix=C,
+        contact_dof=[2, 3],
+        tyre_stiffness=KT,
+        tyre_damping=CT,
+        axle_offsets=offsets,
+        axle_loads=loads,
         speed=SPEED,
-        t_eval=t,
+        times=t,
     )
-    static = midspan_static(SPEED * t[:, None] - offsets, loads, L, E * INERTIA)
+    static = static_midspan_deflection(SPEED * t[:, None] - offsets, loads, L, E * INERTIA)
     daf_ref = ref.max() / static.max()
     assert res.max_static_deflection[0, 0] == pytest.approx(static.max(), rel=1e-6)
     assert res.daf[0] == pytest.approx(daf_ref, rel=2e-3)

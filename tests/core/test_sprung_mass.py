@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
-from modal_reference import crossing, midspan_static
 
 import vbi_env
 from tests.test_docs_numbers import close
 from tests.test_validation_numbers import table, validation
+from vbi_env.core.analytic import modal_crossing_deflection, static_midspan_deflection
 from vbi_env.core.constants import GRAVITY
+from vbi_env.core.reproducibility import REPRODUCIBILITY_RTOL
 
 CASE = {"bridge": "yang-yau-1997", "vehicle": "yang-yau-sprung-mass", "speed": 100 / 3.6}
 
@@ -21,7 +22,7 @@ NUMPY = {"backend": "numpy"}
 #: k_v (N/m), v (m/s)
 L, EI, MASS, M_V, K_V, V = 25.0, 2.943e10 * 2.9, 2303.0, 5750.0, 1.595e6, 100 / 3.6
 
-#: The independent modal solution (tests/core/modal_reference.py: exact sine modes, DOP853 at
+#: The independent modal solution (vbi_env/core/analytic.py: exact sine modes, DOP853 at
 #: rtol 1e-9, mode-acceleration correction) of the crossing, sampled every 1 ms: peak midspan
 #: deflection (m) and DAF. 4 and 8 modes agree to 6e-8 (these are the 8-mode values); it costs
 #: 15-60 s, so it is written out here; recompute with ``python tests/core/test_sprung_mass.py``.
@@ -31,21 +32,21 @@ REFERENCE_DAF = 1.03690022454874
 
 def modal_reference_crossing(t, n_modes=8):
     """Midspan deflection (m, downward) at times ``t`` (s) from the independent solution."""
-    return crossing(
-        L=L,
-        EI=EI,
+    return modal_crossing_deflection(
+        length=L,
+        flexural_rigidity=EI,
         mass_per_length=MASS,
         n_modes=n_modes,
-        M=np.array([[M_V]]),
-        K=np.zeros((1, 1)),
-        C=np.zeros((1, 1)),
-        contact=[0],  # the suspension spring couples the mass to the deck directly
-        kt=np.array([K_V]),
-        ct=np.array([0.0]),
-        offsets=np.array([0.0]),
-        loads=np.array([M_V * GRAVITY]),
+        mass_matrix=np.array([[M_V]]),
+        stiffness_matrix=np.zeros((1, 1)),
+        damping_matrix=np.zeros((1, 1)),
+        contact_dof=[0],  # the suspension spring couples the mass to the deck directly
+        tyre_stiffness=np.array([K_V]),
+        tyre_damping=np.array([0.0]),
+        axle_offsets=np.array([0.0]),
+        axle_loads=np.array([M_V * GRAVITY]),
         speed=V,
-        t_eval=t,
+        times=t,
     )
 
 
@@ -70,18 +71,23 @@ def test_converged_in_mesh():
     assert abs(b / a - 1) < 5e-4
 
 
+@pytest.mark.pinned
 def test_static_reference_and_amplification_against_the_independent_modal_solution():
     res = vbi_env.simulate(**CASE, record=("deflection",), monitor=[12.5], **NUMPY)
     static = M_V * GRAVITY * L**3 / (48 * EI)  # P L^3 / 48 EI
     assert res.max_static_deflection[0, 0] == pytest.approx(static, rel=1e-4)
-    exact_static = midspan_static(V * res.time[:, None], np.array([M_V * GRAVITY]), L, EI).max()
-    assert REFERENCE_PEAK / exact_static == pytest.approx(REFERENCE_DAF, rel=1e-12)
+    exact_static = static_midspan_deflection(
+        V * res.time[:, None], np.array([M_V * GRAVITY]), L, EI
+    ).max()
+    assert REFERENCE_PEAK / exact_static == pytest.approx(REFERENCE_DAF, rel=REPRODUCIBILITY_RTOL)
     # measured: Newmark at dt 1 ms is 3.05e-4 above the reference in the peak and the DAF
     # (RK-Merson at rtol 1e-7 gives 0.22308 mm, docs/validation.md §4: the reference to 1e-5)
     assert res.max_dynamic_deflection[0, 0] == pytest.approx(REFERENCE_PEAK, rel=5e-4)
     assert res.daf[0] == pytest.approx(REFERENCE_DAF, rel=5e-4)
     # docs/validation.md §4 publishes the default run's peak as 0.22315 mm: pinned
-    assert res.max_dynamic_deflection[0, 0] == pytest.approx(2.2315017967205344e-4, rel=1e-7)
+    assert res.max_dynamic_deflection[0, 0] == pytest.approx(
+        2.2315017967205344e-4, rel=REPRODUCIBILITY_RTOL
+    )
     rows = {r[0]: r[1] for r in table(validation(), "| run | peak deflection (mm)")}
     assert close(
         rows["default (auto modes, dt 1 ms, 0.5 m)"], res.max_dynamic_deflection[0, 0] * 1e3
@@ -119,5 +125,5 @@ if __name__ == "__main__":  # recompute REFERENCE_PEAK and REFERENCE_DAF
     ref = modal_reference_crossing(t)
     print(
         repr(ref.max()),
-        repr(ref.max() / midspan_static(V * t[:, None], [M_V * GRAVITY], L, EI).max()),
+        repr(ref.max() / static_midspan_deflection(V * t[:, None], [M_V * GRAVITY], L, EI).max()),
     )

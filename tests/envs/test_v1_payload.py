@@ -17,6 +17,7 @@ import vbi_env  # noqa: F401
 from vbi_env.config.payload import PAYLOADS, PayloadConfig, body_with_payload, vehicle_with_payload
 from vbi_env.config.rigid_vehicle import RigidVehicleConfig
 from vbi_env.core import GRAVITY, build_vehicle
+from vbi_env.core.reproducibility import printed_matches
 from vbi_env.errors import ConfigError
 
 LADEN = RigidVehicleConfig.coerce("foton-dumper-rigid")
@@ -53,6 +54,7 @@ def test_body_of_a_fraction_is_the_empty_body_plus_the_scaled_block(fraction):
     assert body.pitch_inertia == pytest.approx(inertia, rel=1e-10)
 
 
+@pytest.mark.pinned
 def test_full_payload_is_the_preset_and_the_empty_truck_is_the_stated_tare():
     assert body_with_payload(LADEN.body, BLOCK, 1.0) is LADEN.body
     empty = body_with_payload(LADEN.body, BLOCK, 0.0)
@@ -68,9 +70,9 @@ def test_full_payload_is_the_preset_and_the_empty_truck_is_the_stated_tare():
     assert inertia == pytest.approx(b.pitch_inertia, rel=1e-10)
     # the numbers docs/envs.md and vbi_env/config/payload.py state
     assert empty.mass == pytest.approx(10000.0)
-    assert empty.cg_position == pytest.approx(2.64, abs=5e-3)
-    assert empty.cg_height == pytest.approx(0.98, abs=5e-3)
-    assert np.sqrt(empty.pitch_inertia / empty.mass) == pytest.approx(1.52, abs=5e-3)
+    assert printed_matches("2.64", empty.cg_position)
+    assert printed_matches("0.98", empty.cg_height)
+    assert printed_matches("1.52", np.sqrt(empty.pitch_inertia / empty.mass))
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.5, 1.0])

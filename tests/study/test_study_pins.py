@@ -20,6 +20,8 @@ import vbi_env
 from vbi_env.core.simulate import REPRODUCIBILITY_RTOL
 from vbi_env.study import preset
 
+pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
+
 #: level G_d (m^3) -> (mean, std (ddof 1), max, min) of 1 + IM in summary.csv
 QUICK_SUMMARY = {
     0.0: (1.016151507045965, 0.0, 1.016151507045965, 1.016151507045965),

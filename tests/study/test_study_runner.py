@@ -42,6 +42,7 @@ def fast_reference(tmp_path_factory):
     return res, out
 
 
+@pytest.mark.pinned
 def test_runs_and_summary_tables(reference):
     res, out = reference
     cfg = res.config
