@@ -181,3 +181,29 @@ def test_non_finite_error_names_the_crossings():
         with pytest.raises(NonFiniteStateError) as info:
             sim.advance(5, rows=[0, 2])
         assert info.value.crossings.tolist() == [2]
+
+
+def test_reference_crossing_bounds_blas_threads():
+    """reference_crossing runs its dense solves under one BLAS thread by default, as simulate."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    bridge, vehicle = build_bridge(SMALL), build_vehicle("foton-dumper")
+    profile = build_road({"class": "C", "harmonics": 20}).sample(np.random.default_rng(1))
+    seen: list[int] = []
+
+    class Spy:
+        """A profile that records the BLAS thread counts in force while it is evaluated."""
+
+        def elevation(self, x):
+            seen.extend(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+            return profile.elevation(x)
+
+        def slope(self, x):
+            return profile.slope(x)
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        reference_crossing(bridge, vehicle, Spy(), 15.0, n_steps=3)
+        assert seen and set(seen) == {1}
+        seen.clear()
+        reference_crossing(bridge, vehicle, Spy(), 15.0, n_steps=3, blas_threads=None)
+    assert 2 in seen  # None leaves the caller's setting

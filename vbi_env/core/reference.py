@@ -17,6 +17,7 @@ import numpy as np
 
 from vbi_env.core.bridge import Bridge
 from vbi_env.core.road import RoadProfile
+from vbi_env.core.simulate import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.vehicle import Vehicle
 
 __all__ = ["ReferenceResult", "reference_crossing"]
@@ -48,12 +49,33 @@ def reference_crossing(
     approach_length: float = 0.0,
     monitor=None,
     interaction: bool = True,
+    blas_threads: int | None = DEFAULT_BLAS_THREADS,
 ) -> ReferenceResult:
     """Integrate one constant-speed crossing with the dense coupled Newmark scheme.
 
     Vehicle at rest in static equilibrium on the road at t = 0 with its front axle at
     -``approach_length`` (m); exact harmonic road evaluation; Rayleigh damping of the deck.
+    ``blas_threads`` bounds the BLAS threads of its dense solves as ``simulate``'s does (one by
+    default: the matrices are a few hundred rows, so more threads only spin beside other busy
+    processes; None leaves the library's setting).
     """
+    with blas_limit(blas_threads):
+        return _reference_crossing(
+            bridge, vehicle, profile, speed, dt, n_steps, approach_length, monitor, interaction
+        )
+
+
+def _reference_crossing(
+    bridge: Bridge,
+    vehicle: Vehicle,
+    profile: RoadProfile | None,
+    speed: float,
+    dt: float,
+    n_steps: int | None,
+    approach_length: float,
+    monitor,
+    interaction: bool,
+) -> ReferenceResult:
     free = bridge.free_dofs
     nb = len(free)
     nv = vehicle.n_dofs
