@@ -4,6 +4,7 @@ check, and every declared range is enforced with an error naming the key."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -29,6 +30,7 @@ from vbi_env.config.declare import (
     describe,
     keys_of,
 )
+from vbi_env.config.platoon import coerce_platoon
 from vbi_env.config.rigid_vehicle import (
     ActuatorConfig,
     BodyConfig,
@@ -38,6 +40,7 @@ from vbi_env.config.rigid_vehicle import (
 )
 from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
 from vbi_env.errors import ConfigError
+from vbi_env.presets import vehicle_preset
 from vbi_env.study.config import STUDY_KEYS, StudyConfig
 
 ENV_CLASSES = (CrossingConfig, SpeedControlConfig, BrakingConfig)
@@ -267,3 +270,18 @@ def test_the_docs_rows_follow_the_declarations():
     assert rows["dt"].allowed == "[1e-07, 1]"
     assert rows["speed"].unit == "m/s" and rows["speed"].default == "None"
     assert math.isinf(BridgeConfig().support_vertical_stiffness)
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "shown"),
+    [
+        ("two-axle-truck", "two-axle-truck"),
+        ({"preset": "two-axle-truck"}, "[a config dict of preset 'two-axle-truck']"),
+        ({**vehicle_preset("hs20-44"), "name": "mine"}, "[a config dict named 'mine']"),
+    ],
+)
+def test_a_refused_platoon_member_is_named_as_given(vehicle, shown):
+    """A rigid-body truck in a platoon is refused naming what was passed (a preset name, or a
+    dict by its name or preset), never as another string."""
+    with pytest.raises(ConfigError, match=re.escape(f"vehicle.vehicles[1] = {shown!r}")):
+        coerce_platoon({"vehicles": ["foton-dumper", vehicle], "headway": 5.0})

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from vbi_env.config.ranges import MAX_AXLES, Range
-from vbi_env.config.vehicle import EngineConfig, VehicleConfig, is_rigid
+from vbi_env.config.vehicle import EngineConfig, VehicleConfig, is_rigid, shown_vehicle
 from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
 __all__ = [
@@ -199,10 +199,9 @@ def coerce_platoon(data: Any, path: str = "vehicle") -> VehicleConfig | PlatoonC
     for i, v in enumerate(items):
         where = f"{path}.vehicles[{i}]"
         if is_platoon(v) or (v is not None and is_rigid(v, where)):
-            name = v if isinstance(v, str) else getattr(v, "name", "a table")
             fail(
                 where,
-                name,
+                shown_vehicle(v),
                 "an independent-axle vehicle (e.g. 'foton-dumper'): a rigid-body vehicle "
                 "cannot run in a platoon (its body DOFs would need a block-diagonal assembly "
                 "the core does not make), nor can a platoon",

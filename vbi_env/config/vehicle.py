@@ -16,6 +16,7 @@ rules that tie them to the axles (e.g. no ``body_mass`` on an axle of a rigid-bo
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,7 +34,14 @@ from vbi_env.config.declare import (
 from vbi_env.config.ranges import MAX_AXLES, RANGES
 from vbi_env.errors import check_keys, check_sequence, fail
 
-__all__ = ["AxleConfig", "EngineConfig", "VehicleConfig", "coerce_axles", "is_rigid"]
+__all__ = [
+    "AxleConfig",
+    "EngineConfig",
+    "VehicleConfig",
+    "coerce_axles",
+    "is_rigid",
+    "shown_vehicle",
+]
 
 
 @dataclass(frozen=True)
@@ -289,3 +297,21 @@ def is_rigid(data: Any, path: str = "vehicle") -> bool:
     if hasattr(data, "get") and "preset" in data and "body" not in data:
         data = presets.vehicle_preset(data["preset"], f"{path}.preset")
     return hasattr(data, "get") and "body" in data
+
+
+def shown_vehicle(data: Any) -> Any:
+    """Name a refused vehicle setting as given, for a message.
+
+    A preset name (or None) as is; a dict or a config by its kind and its ``name`` (or a dict's
+    ``preset``), e.g. ``"[a config dict named 'two-axle-truck']"``.
+    """
+    if data is None or isinstance(data, str):
+        return data
+    if isinstance(data, Mapping):
+        kind = "platoon dict" if "vehicles" in data else "config dict"
+        if "name" in data:
+            return f"[a {kind} named {data['name']!r}]"
+        if "preset" in data:
+            return f"[a {kind} of preset {data['preset']!r}]"
+        return f"[a {kind}]"
+    return f"[a {type(data).__name__} named {getattr(data, 'name', '?')!r}]"

@@ -43,6 +43,7 @@ from vbi_env.config.declare import (
 )
 from vbi_env.config.platoon import PlatoonConfig, coerce_platoon, is_platoon
 from vbi_env.config.rigid_vehicle import RigidVehicleConfig, is_rigid
+from vbi_env.config.vehicle import shown_vehicle
 from vbi_env.errors import check_keys, check_real, check_sequence, fail
 
 __all__ = [
@@ -111,12 +112,9 @@ def _independent_axle_vehicle(path: str, value: Any) -> VehicleConfig | PlatoonC
     if is_platoon(value):
         return coerce_platoon(value, "vehicle")
     if value is not None and not isinstance(value, VehicleConfig) and is_rigid(value):
-        name = value if isinstance(value, str) else "a table with a 'body' key"
-        if isinstance(value, RigidVehicleConfig):
-            name = value.name
         fail(
             path,
-            name,
+            shown_vehicle(value),
             "a rigid-body vehicle: the v0 control tasks take independent-axle vehicles (e.g. "
             "'foton-dumper'), their quasi-static load transfer is that of independent axles; "
             "vbi/SpeedControl-v1 and vbi/Braking-v1 drive rigid-body vehicles, and "

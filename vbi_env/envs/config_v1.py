@@ -19,6 +19,7 @@ from vbi_env import presets
 from vbi_env.config.declare import NO_UNIT, inherit, param
 from vbi_env.config.payload import PAYLOADS, PayloadConfig
 from vbi_env.config.rigid_vehicle import RigidVehicleConfig, is_rigid
+from vbi_env.config.vehicle import shown_vehicle
 from vbi_env.envs.config import (
     MAX_ACCELERATION,
     MAX_SPEED,
@@ -53,10 +54,9 @@ _WEIGHT = {"unit": NO_UNIT, "low": 0.0, "high": MAX_WEIGHT}
 def _rigid_vehicle(path: str, value: Any) -> RigidVehicleConfig:
     """Check the ``vehicle`` key of a v1 id: a rigid-body vehicle (preset name, table, config)."""
     if value is None or not is_rigid(value, path):
-        name = value if isinstance(value, str) or value is None else "a table without 'body'"
         fail(
             path,
-            name,
+            shown_vehicle(value),
             "an independent-axle vehicle: the v1 ids take rigid-body vehicles with an actuator "
             "(e.g. 'foton-dumper-rigid', 'two-axle-truck', 'hs20-44'); the v0 ids take "
             "independent-axle ones",
