@@ -1,4 +1,4 @@
-"""The outcome of a study (:class:`StudyResult`): its runs and summary as pandas DataFrames.
+"""The outcome of a study (:class:`StudyResult`): runs, summary and codes as pandas DataFrames.
 
 Built by :func:`~vbi_env.study.runner.run_study` and
 :func:`~vbi_env.study.runner.load_study`; rendered by :mod:`vbi_env.study.report` (which
@@ -106,7 +106,7 @@ def make_result(
     Returns
     -------
     StudyResult
-        With ``runs`` and ``summary`` as pandas DataFrames.
+        With ``runs``, ``summary`` and ``codes`` as pandas DataFrames.
     """
     import pandas as pd  # optional dependency ([study] extra)
 

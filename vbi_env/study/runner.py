@@ -54,8 +54,8 @@ def run_study(
         ``{"study": ..., "env": ...}`` dict; None: ``"paper-table3"`` (or, with ``resume``,
         the config stored in ``out``).
     out : str, path or None
-        Folder for study.json, runs.csv, summary.csv, figures and report.md (None: nothing
-        is written).
+        Folder for study.json, runs.csv, summary.csv, codes.csv, figures and report.md (None:
+        nothing is written).
     resume : bool
         Continue the study in ``out`` (refused if ``out`` holds a different study).
     workers : int or None
@@ -73,7 +73,7 @@ def run_study(
     Returns
     -------
     StudyResult
-        The runs and summary (pandas DataFrames), the files written and bookkeeping.
+        The runs, summary and codes (pandas DataFrames), the files written and bookkeeping.
 
     Raises
     ------
@@ -208,7 +208,7 @@ def load_study(out: str | os.PathLike) -> StudyResult:
     Returns
     -------
     StudyResult
-        The runs as stored, the summary recomputed from them.
+        The runs as stored, the summary and codes recomputed from them.
     """
     out_path = Path(out)
     cfg = stored_config(out_path)
