@@ -2,7 +2,8 @@
 # One-command set-up and run for vbi_env.
 #   bash scripts/run.sh study   # install (if needed) and run the impact-factor study, quick preset
 #   bash scripts/run.sh test    # install (if needed) and run the test suite with its coverage
-#                               # report of vbi_env and agents (pyproject [tool.coverage.*])
+#                               # report of vbi_env and agents (pyproject [tool.coverage.*]),
+#                               # then the pinned tests under two other OpenBLAS kernel sets
 # Uses the active virtual environment, or creates ./.venv. torch is installed first with the
 # pinned CPU build (pip install torch==2.13.0) so that stable-baselines3 does not pull a CUDA one.
 set -euo pipefail
@@ -46,6 +47,13 @@ case "$job" in
     python -m pytest -q -n auto --dist loadfile --cov --cov-report=term
     python -m coverage report --omit="vbi_env/core/kernels.py" --format=total \
       | sed 's/^/coverage of vbi_env and agents outside the compiled kernel (%): /'
+    # the golden, pin and regeneration tests once more under two other OpenBLAS kernel sets
+    # (AVX2 with FMA; AVX without FMA), as another CPU would run them: they must hold to the
+    # reproducibility policy's tolerances, not bit for bit (docs/architecture.md, section 6)
+    for coretype in Haswell Sandybridge; do
+      echo "pinned tests under OPENBLAS_CORETYPE=$coretype"
+      OPENBLAS_CORETYPE=$coretype python -m pytest -q -p no:cacheprovider -m pinned
+    done
     ;;
   *) echo "usage: bash scripts/run.sh [study|test] [extra args]" >&2; exit 2 ;;
 esac
