@@ -29,6 +29,7 @@ from pathlib import Path
 from vbi_env.config import (
     AxleConfig,
     BridgeConfig,
+    DamageZoneConfig,
     DampingConfig,
     EngineConfig,
     LinkSlabConfig,
@@ -60,6 +61,7 @@ BLOCK = re.compile(
 TABLES: dict[str, type] = {
     "bridge": BridgeConfig,
     "bridge.damping": DampingConfig,
+    "bridge.damage[i]": DamageZoneConfig,
     "bridge.link_slab": LinkSlabConfig,
     "bridge.segments[i]": SegmentConfig,
     "bridge.supports[i]": SupportConfig,

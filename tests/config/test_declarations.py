@@ -12,6 +12,7 @@ from vbi_env import presets
 from vbi_env.config import (
     AxleConfig,
     BridgeConfig,
+    DamageZoneConfig,
     DampingConfig,
     EngineConfig,
     LinkSlabConfig,
@@ -50,6 +51,7 @@ CLASSES = (
     LinkSlabConfig,
     SegmentConfig,
     SupportConfig,
+    DamageZoneConfig,
     VehicleConfig,
     AxleConfig,
     EngineConfig,
@@ -123,6 +125,8 @@ def test_every_key_has_a_one_line_doc_a_unit_and_describes_what_is_allowed(pair)
             "chunk_size",
             "first_axle",
             "rolling_resistance",
+            "stiffness_reduction",
+            "mass_change",
         }, f"{d.key}: a number without a unit must be dimensionless"
     assert p.describe_allowed()
     assert p.describe_default()
@@ -184,6 +188,12 @@ def _bridge(key, bad):
     return lambda: BridgeConfig.coerce(data)
 
 
+def _damage(key, bad):
+    zone = {"position": 10.0, "length": 2.0, "stiffness_reduction": 0.3, key: bad}
+    data = {**presets.bridge_preset("simply-supported"), "damage": [zone]}
+    return lambda: BridgeConfig.coerce(data)
+
+
 def _vehicle(key, bad):
     data = presets.vehicle_preset("foton-dumper")
     data[key] = [bad, 1.35] if key == "axle_spacing" else bad
@@ -229,6 +239,7 @@ BUILDERS = {
     RigidAxleConfig: _rigid("axles"),
     ActuatorConfig: _rigid("actuator"),
     BridgeConfig: _bridge,
+    DamageZoneConfig: _damage,
     VehicleConfig: _vehicle,
     AxleConfig: _axle,
     RoadConfig: _road,

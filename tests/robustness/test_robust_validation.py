@@ -42,6 +42,8 @@ GENERAL = {
     "supports": [0.0, {"x": 20.0, "vertical_stiffness": 1e9, "rotational_stiffness": 0.0}],
     "element_length": 1.0,
 }
+ZONE = {"position": 5.0, "length": 2.0, "stiffness_reduction": 0.3, "mass_change": 0.1}
+DAMAGED = {**BRIDGE, "damage": [ZONE, {**ZONE, "position": 15.0}]}
 AXLE = {
     "body_mass": 5000.0,
     "axle_mass": 500.0,
@@ -124,6 +126,10 @@ NUMERIC_FIELDS = [
     (BridgeConfig.coerce, GENERAL, "bridge", ("supports", 1, "x"), -1.0, 21.0),
     (BridgeConfig.coerce, GENERAL, "bridge", ("supports", 1, "vertical_stiffness"), 0.0, 1e17),
     (BridgeConfig.coerce, GENERAL, "bridge", ("supports", 1, "rotational_stiffness"), -1.0, 1e17),
+    (BridgeConfig.coerce, DAMAGED, "bridge", ("damage", 1, "position"), -1.0, None),
+    (BridgeConfig.coerce, DAMAGED, "bridge", ("damage", 1, "length"), 0.0, 1e4),
+    (BridgeConfig.coerce, DAMAGED, "bridge", ("damage", 1, "stiffness_reduction"), -1.0, 1.0),
+    (BridgeConfig.coerce, DAMAGED, "bridge", ("damage", 1, "mass_change"), -1.0, 1e3),
     (VehicleConfig.coerce, VEHICLE, "vehicle", ("axles", 1, "body_mass"), 0.0, 1e8),
     (VehicleConfig.coerce, VEHICLE, "vehicle", ("axles", 1, "axle_mass"), -1.0, 1e8),
     (VehicleConfig.coerce, VEHICLE, "vehicle", ("axles", 1, "suspension_stiffness"), 0.0, 1e13),
@@ -267,6 +273,7 @@ KEY_LEVELS = [
     (BridgeConfig.coerce, {**BRIDGE, "damping": {"ratio": 0.02}}, ("damping",)),
     (BridgeConfig.coerce, GENERAL, ("segments", 0)),
     (BridgeConfig.coerce, GENERAL, ("supports", 1)),
+    (BridgeConfig.coerce, DAMAGED, ("damage", 1)),
     (VehicleConfig.coerce, VEHICLE, ()),
     (VehicleConfig.coerce, VEHICLE, ("axles", 0)),
     (VehicleConfig.coerce, VEHICLE, ("engine",)),
@@ -387,6 +394,9 @@ CROSS = [
     (BridgeConfig.coerce, {**GENERAL, "supports": [10.0]}, "mechanism"),
     (BridgeConfig.coerce, {**BRIDGE, "spans": [600.0, 600.0]}, f"at most {MAX_ELEMENTS}"),
     (BridgeConfig.coerce, {**BRIDGE, "element_length": 0.001}, f"at most {MAX_ELEMENTS}"),
+    (BridgeConfig.coerce, {**BRIDGE, "damage": [ZONE, ZONE]}, "overlaps bridge.damage[0]"),
+    (BridgeConfig.coerce, {**BRIDGE, "damage": [{**ZONE, "position": 19.5}]}, "on the deck"),
+    (BridgeConfig.coerce, {**GENERAL, "damage": [{**ZONE, "position": 0.5}]}, "[0, 20] m"),
     (VehicleConfig.coerce, {"axles": [{**AXLE, "tyre_stiffness": None}]}, "tyre stiffness"),
     (VehicleConfig.coerce, {"axles": [{**AXLE, "axle_mass": 0.0}]}, "axle_mass"),
     (

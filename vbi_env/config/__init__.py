@@ -21,6 +21,7 @@ All quantities are SI: metres, kilograms, seconds, newtons, pascals, radians, he
 
 from vbi_env.config.bridge import (
     BridgeConfig,
+    DamageZoneConfig,
     DampingConfig,
     LinkSlabConfig,
     SegmentConfig,
@@ -75,6 +76,7 @@ __all__ = [
     "BodyConfig",
     "BridgeConfig",
     "ConfigError",
+    "DamageZoneConfig",
     "DampingConfig",
     "EngineConfig",
     "LinkSlabConfig",

@@ -36,6 +36,7 @@ from vbi_env.errors import (
 
 __all__ = [
     "BridgeConfig",
+    "DamageZoneConfig",
     "DampingConfig",
     "LinkSlabConfig",
     "SegmentConfig",
@@ -245,6 +246,96 @@ class SupportConfig:
         return cls(**validate_declared(cls, data, path))
 
 
+@dataclass(frozen=True)
+class DamageZoneConfig:
+    """A damaged zone of the deck (``bridge.damage``, docs/model.md §11).
+
+    Over ``length`` (m) centred at ``position`` (m from the deck start) the flexural rigidity EI
+    of whatever section lies there is multiplied by ``1 - stiffness_reduction`` and its mass per
+    length by ``1 + mass_change``. The zone's edges are nodes of the mesh. Support damage is
+    not a zone: it is a support's ``vertical_stiffness`` or ``rotational_stiffness``.
+    """
+
+    position: float = param(
+        doc="centre of the zone along the deck, from its start",
+        unit="m",
+        low=0.0,
+    )
+    length: float = param(doc="length of the zone along the deck", within=RANGES["length"])
+    stiffness_reduction: float = param(
+        doc="fraction of the flexural rigidity EI lost in the zone (0: none)",
+        low=0.0,
+        high=1.0,
+        high_open=True,
+    )
+    mass_change: float = param(
+        0.0,
+        doc="fractional change of the mass per length in the zone (0: none; -0.1: 10 % lighter)",
+        low=-1.0,
+        low_open=True,
+        high=100.0,
+    )
+
+    @property
+    def start(self) -> float:
+        """Deck position of the zone's first edge (m)."""
+        return self.position - 0.5 * self.length
+
+    @property
+    def end(self) -> float:
+        """Deck position of the zone's last edge (m)."""
+        return self.position + 0.5 * self.length
+
+    @property
+    def changes_nothing(self) -> bool:
+        """True for a zone of no stiffness reduction and no mass change (the mesh ignores it)."""
+        return self.stiffness_reduction == 0.0 and self.mass_change == 0.0
+
+    @classmethod
+    def coerce(cls, data: Any, path: str) -> DamageZoneConfig:
+        """Build from a dict (``position``, ``length``, ``stiffness_reduction`` required)."""
+        return coerce_declared(cls, data, path)
+
+
+def _damage_zones(path: str, value: Any) -> tuple[DamageZoneConfig, ...]:
+    """Check ``bridge.damage``: a list of zone tables, each checked by its declarations.
+
+    ``None`` reads as no damage (an empty list).
+    """
+    if value is None:
+        return ()
+    return tuple(
+        DamageZoneConfig.coerce(z, f"{path}[{i}]")
+        for i, z in enumerate(check_sequence(path, value))
+    )
+
+
+def _check_damage_layout(path: str, zones: tuple[DamageZoneConfig, ...], length: float) -> None:
+    """Check that every damaged zone lies on the deck ``[0, length]`` (m) and none overlap.
+
+    Rounding noise up to 1e-9 m past a deck end or into a neighbouring zone is accepted (the
+    mesh merges edges that close).
+    """
+    for i, z in enumerate(zones):
+        if z.start < -1e-9 or z.end > length + 1e-9:
+            fail(
+                f"{path}.damage[{i}]",
+                config_to_dict(z),
+                f"the zone spans [{z.start:g}, {z.end:g}] m (position +/- length / 2); it must "
+                f"lie on the deck, [0, {length:g}] m",
+            )
+    order = sorted(range(len(zones)), key=lambda i: zones[i].start)
+    for i, j in itertools.pairwise(order):
+        if zones[j].start < zones[i].end - 1e-9:
+            fail(
+                f"{path}.damage[{j}]",
+                config_to_dict(zones[j]),
+                f"the zone [{zones[j].start:g}, {zones[j].end:g}] m overlaps {path}.damage[{i}] "
+                f"([{zones[i].start:g}, {zones[i].end:g}] m); damaged zones may not overlap "
+                "(they may touch)",
+            )
+
+
 _SECTION = ("youngs_modulus", "density", "area", "second_moment")
 
 
@@ -338,6 +429,15 @@ class BridgeConfig:
         kind="rule",
         allowed="a list of support tables or positions",
     )
+    damage: tuple[DamageZoneConfig, ...] = param(
+        (),
+        doc="damaged zones (docs/model.md §11): EI reduced, mass changed, over parts of the deck",
+        kind="rule",
+        check=_damage_zones,
+        allowed="a list of zone tables (`position`, `length`, `stiffness_reduction`, "
+        "`mass_change`), on the deck and not overlapping; None: no damage",
+        omit_default=True,
+    )
 
     @classmethod
     def coerce(cls, data: Any, path: str = "bridge") -> BridgeConfig:
@@ -392,7 +492,10 @@ class BridgeConfig:
                 element_length,
                 f"must not be longer than the shortest span between supports ({min(bays):g} m)",
             )
-        _check_mesh_size(path, element_length, [s.length for s in segs], len(sups))
+        zones = common["damage"]
+        _check_damage_layout(path, zones, total)
+        breaks = len(sups) + 2 * len(zones)
+        _check_mesh_size(path, element_length, [s.length for s in segs], breaks)
         cfg = cls(**common, segments=segs, supports=sups)
         cfg._check_support_count(path)
         return cfg
@@ -428,7 +531,9 @@ class BridgeConfig:
         if link is not None and n < 2:
             fail(f"{path}.link_slab", data.get("link_slab"), "needs at least two spans (or None)")
         lengths = [*spans, *([link.length] * (n - 1) if link is not None else [])]
-        _check_mesh_size(path, element_length, lengths, 2 * n)
+        zones = common["damage"]
+        _check_damage_layout(path, zones, sum(lengths))
+        _check_mesh_size(path, element_length, lengths, 2 * n + 2 * len(zones))
         return cls(**common, spans=spans, link_slab=link, **props)
 
     def _check_support_count(self, path: str) -> None:

@@ -132,6 +132,10 @@ class Param:
         The config key where it is not the attribute name (``"class"``).
     shown_default : str
         The default as the docs show it, where its value alone says too little.
+    omit_default : bool
+        Left out of :func:`config_to_dict` while at its default: a key added to a frozen
+        config keeps the canonical form (and the config hashes of published tables) of every
+        config that does not use it.
     """
 
     doc: str
@@ -150,6 +154,7 @@ class Param:
     key: str = ""
     shown_default: str = ""
     numpy_bool: bool = True
+    omit_default: bool = False
 
     def __post_init__(self) -> None:
         """Refuse a declaration without a kind, a doc or a unit."""
@@ -499,7 +504,12 @@ def config_to_dict(obj: Any) -> Any:
         out = {}
         for f in fields(obj):
             key = f.metadata.get("key", f.name)
-            out[key] = config_to_dict(getattr(obj, f.name))
+            value = config_to_dict(getattr(obj, f.name))
+            declared = f.metadata.get("param")
+            if declared is not None and declared.omit_default:
+                if value == config_to_dict(declared.default):
+                    continue
+            out[key] = value
         return out
     if isinstance(obj, tuple | list):
         return [config_to_dict(v) for v in obj]

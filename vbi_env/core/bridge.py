@@ -3,8 +3,9 @@
 Nodal unknowns are the vertical displacement w (m, positive upward, the paper's sign) and the
 rotation theta = dw/dx (rad). Matrices are the consistent mass and the exact beam stiffness
 (Zienkiewicz; paper ref. [14]). Supports are rigid pins (eliminated), clamps, or springs.
-Damping is Rayleigh, C = a M + b K, which is classical, so the modal transformation of the
-full model is exact.
+Damaged zones scale the flexural rigidity and the mass per length of the elements between
+their edges, which are nodes (docs/model.md §11). Damping is Rayleigh, C = a M + b K, which is
+classical, so the modal transformation of the full model is exact.
 """
 
 from __future__ import annotations
@@ -16,7 +17,13 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg
 
-from vbi_env.config import BridgeConfig, ConfigError, SegmentConfig, SupportConfig
+from vbi_env.config import (
+    BridgeConfig,
+    ConfigError,
+    SegmentConfig,
+    SupportConfig,
+    config_to_dict,
+)
 
 __all__ = ["Bridge", "build_bridge", "hermite_shape"]
 
@@ -155,6 +162,12 @@ class Bridge:
         Node positions (m), shape (n_elements + 1,).
     element_length : numpy.ndarray
         Element lengths (m), shape (n_elements,).
+    element_ei, element_mass : numpy.ndarray
+        Flexural rigidity EI (N m^2) and mass per length (kg/m) of each element, damage
+        included, shape (n_elements,).
+    element_zone : numpy.ndarray
+        Index in ``config.damage`` of the damaged zone each element lies in (-1: none),
+        shape (n_elements,).
     n_dofs : int
         Number of DOFs of the full model (w and theta at each node: 2 x nodes).
     free_dofs, fixed_dofs : numpy.ndarray
@@ -165,7 +178,8 @@ class Bridge:
     Raises
     ------
     ConfigError
-        If the mesh is ill-conditioned or the supports leave the deck a mechanism.
+        If the mesh is ill-conditioned (structural breaks or damaged-zone edges closer than
+        1 % of ``element_length``) or the supports leave the deck a mechanism.
     """
 
     def __init__(self, config: BridgeConfig):
@@ -182,16 +196,19 @@ class Bridge:
     def _mesh(self) -> None:
         h = self.config.element_length
         bounds = np.concatenate([[0.0], np.cumsum([s.length for s in self.segments])])
-        # structural breaks (segment ends, supports) must be nodes; an element much shorter than
-        # the others would make the eigen-analysis lose all precision
+        # structural breaks (segment ends, supports, damaged-zone edges) must be nodes; an
+        # element much shorter than the others would make the eigen-analysis lose all precision
         # (a support within rounding of a segment end is on it: no sliver element between them)
         structural = set(np.round(bounds, 12).tolist())
         for sup in self.supports:
             if np.min(np.abs(bounds - sup.x)) > _NODE_TOL:
                 structural.add(round(sup.x, 12))
+        edges = self._damage_edges(structural)
         structural = sorted(structural)
         for a, b in itertools.pairwise(structural):
             if b - a < MIN_ELEMENT_FRACTION * h:
+                if a in edges or b in edges:
+                    raise self._zone_sliver(a, b, edges)
                 raise ConfigError(
                     f"bridge.element_length = {h!r} is not allowed: segment ends/supports at "
                     f"{a:g} m and {b:g} m are {b - a:.3g} m apart, less than "
@@ -222,6 +239,16 @@ class Bridge:
         self.element_mass = np.array(
             [self.segments[i].density * self.segments[i].area for i in seg_idx]
         )
+        # damaged zones (docs/model.md §11): their edges are nodes, so each element is wholly
+        # inside a zone or outside all; only the elements inside are scaled
+        self.element_zone = np.full(n_el, -1)
+        for i, zone in enumerate(self.config.damage):
+            if zone.changes_nothing:
+                continue
+            inside = (mid > zone.start) & (mid < zone.end)
+            self.element_zone[inside] = i
+            self.element_ei[inside] *= 1.0 - zone.stiffness_reduction
+            self.element_mass[inside] *= 1.0 + zone.mass_change
         self.element_dofs = np.stack(
             [
                 2 * np.arange(n_el),
@@ -232,6 +259,44 @@ class Bridge:
             axis=1,
         )
         self.n_dofs = 2 * len(self.nodes)
+
+    def _damage_edges(self, structural: set[float]) -> dict[float, int]:
+        """Add the edges of the damaged zones to the structural breaks ``structural`` (m).
+
+        An edge within rounding (1e-9 m) of a break already there (a segment end, a support,
+        a touching zone's edge) is that break. Zones that change nothing are left out, so that
+        their bridge meshes exactly as the undamaged one.
+
+        Returns
+        -------
+        dict
+            Each added edge (m, rounded as the breaks are) and the index of its zone.
+        """
+        added: dict[float, int] = {}
+        for i, zone in enumerate(self.config.damage):
+            if zone.changes_nothing:
+                continue
+            for x in (zone.start, zone.end):
+                x = min(max(x, 0.0), self.length)
+                if min(abs(x - b) for b in structural) > _NODE_TOL:
+                    structural.add(round(x, 12))
+                    added[round(x, 12)] = i
+        return added
+
+    def _zone_sliver(self, a: float, b: float, edges: dict[float, int]) -> ConfigError:
+        """Return the error for breaks a < b (m) too close together, one a zone edge."""
+        edge, other = (a, b) if a in edges else (b, a)
+        zone = self.config.damage[edges[edge]]
+        what = (
+            f"bridge.damage[{edges[other]}]'s edge" if other in edges else "a segment end/support"
+        )
+        return ConfigError(
+            f"bridge.damage[{edges[edge]}] = {config_to_dict(zone)!r} is not allowed: its edge at "
+            f"{edge:g} m is {b - a:.3g} m from {what} at {other:g} m, less than "
+            f"{MIN_ELEMENT_FRACTION:g} x element_length = {self.config.element_length!r} m (an "
+            "ill-conditioned mesh); put the edge on that point or further from it, or use "
+            "shorter elements"
+        )
 
     def _assemble(self) -> None:
         n = self.n_dofs
