@@ -52,7 +52,7 @@ case "$job" in
     # reproducibility policy's tolerances, not bit for bit (docs/architecture.md, section 6)
     for coretype in Haswell Sandybridge; do
       echo "pinned tests under OPENBLAS_CORETYPE=$coretype"
-      OPENBLAS_CORETYPE=$coretype python -m pytest -q -p no:cacheprovider -m pinned
+      OPENBLAS_CORETYPE=$coretype python -m pytest -q -p no:cacheprovider --disable-warnings -m pinned
     done
     ;;
   *) echo "usage: bash scripts/run.sh [study|test] [extra args]" >&2; exit 2 ;;
