@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 import vbi_env  # noqa: F401  (registers the env ids)
+from vbi_env.core.reproducibility import assert_reproducible
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -177,6 +178,15 @@ def stored(version: str, name: str) -> dict[str, np.ndarray]:
     """The recorded arrays of one case, keyed as :func:`rollout` returns them."""
     with np.load(golden_file(version)) as data:
         return {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith(name + "/")}
+
+
+def assert_unchanged(version: str, case: Case) -> None:
+    """Replay ``case`` and compare every array with the stored one under the policy."""
+    expected = stored(version, case.name)
+    got = rollout(case)
+    assert sorted(got) == sorted(expected)
+    for key, want in expected.items():
+        assert_reproducible(got[key], want, float32=key == "obs", err_msg=f"{case.name}: {key}")
 
 
 def main(argv: list[str] | None = None) -> int:

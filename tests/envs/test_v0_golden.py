@@ -14,16 +14,11 @@ from __future__ import annotations
 
 import pytest
 
-from tests.envs.golden import CASES, rollout, stored
-from vbi_env.core.reproducibility import assert_reproducible
+from tests.envs.golden import CASES, assert_unchanged
 
 pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
 
 
 @pytest.mark.parametrize("case", CASES["v0"], ids=[c.name for c in CASES["v0"]])
 def test_v0_trajectories_unchanged(case):
-    expected = stored("v0", case.name)
-    got = rollout(case)
-    assert sorted(got) == sorted(expected)
-    for key, want in expected.items():
-        assert_reproducible(got[key], want, float32=key == "obs", err_msg=f"{case.name}: {key}")
+    assert_unchanged("v0", case)
