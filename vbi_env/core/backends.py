@@ -122,7 +122,10 @@ class NumpyBackend:
         chunk = self._chunk(states, roads, coef, v, shared, m_steps, accel, record)
         last = chunk.s_last
         states.check_finite(last, chunk.T[-1], m_steps, model.dt)
-        resp = chunk_response(model, coef, chunk, states.running, record)
+        road_r = None
+        if "contact_response" in record:  # the road under the axles (drive-by record)
+            road_r, _ = _road(roads, coef.positions[:, 1:], shared)
+        resp = chunk_response(model, coef, chunk, states.running, record, road_r)
         B = states.batch
         states.monitored = chunk.monitored
         states.s = last

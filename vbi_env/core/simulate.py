@@ -2,28 +2,25 @@
 
 ``simulate`` runs with one BLAS thread by default (``blas_threads=1``, through threadpoolctl):
 the per-step matrix products are small, so more threads gain nothing on an idle machine and
-cost several times the run time beside other busy processes, and the model's generalized
-eigenproblem (LAPACK) rounds differently under different thread counts (about 1e-9 relative
-in the frequencies, 1e-8 in a DAF). With the bound, a call that builds its model gives the
-same numbers bit for bit whatever ``OPENBLAS_NUM_THREADS`` (or the like) the process started
-with.
+cost several times the run time beside other busy processes. Every model is built under one
+BLAS thread whoever builds it (``build_model``; the generalized eigenproblem rounds differently
+under another thread count: about 1e-9 relative in the frequencies, 1e-8 in a DAF), so a call
+gives the same numbers bit for bit whatever ``OPENBLAS_NUM_THREADS`` (or the like) the process
+started with.
 
 Other paths to the same crossings agree to :data:`REPRODUCIBILITY_RTOL` (relative, in the
 DAFs, deflections and moments; in the smallest tyre force relative to the static axle load),
-not always bit for bit: a model built under another BLAS thread count (a ``vbi/Crossing-v0``
-env, the study's checks, a Dask worker, which starts with one BLAS thread), or the compiled
-kernel instead of the numpy path (``record``, batch size: ~1e-15).
+not always bit for bit: the compiled kernel instead of the numpy path (``record``, batch size:
+~1e-15), and another machine (the policy: :mod:`vbi_env.core.reproducibility`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import inspect
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from vbi_env.config import (
     ConfigError,
@@ -36,8 +33,15 @@ from vbi_env.config import (
 )
 from vbi_env.config.platoon import with_headway
 from vbi_env.core.plan import build_model, check_monitors, plan_crossing
-from vbi_env.core.reproducibility import REPRODUCIBILITY_RTOL
-from vbi_env.core.response import RECORDABLE, vehicle_accelerations
+from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, REPRODUCIBILITY_RTOL, blas_limit
+from vbi_env.core.response import (
+    RECORDABLE,
+    add_sensor_noise,
+    check_sensor_noise,
+    contact_deflections,
+    noise_levels,
+    vehicle_accelerations,
+)
 from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
 
@@ -52,25 +56,6 @@ __all__ = [
 
 #: Most steps per batched call of ``simulate`` (``chunk_steps``; memory grows with it).
 MAX_CHUNK_STEPS = 100_000
-
-#: BLAS threads inside ``simulate`` unless its ``blas_threads`` says otherwise.
-DEFAULT_BLAS_THREADS = 1
-
-
-@contextlib.contextmanager
-def blas_limit(threads: int | None) -> Iterator[None]:
-    """Run the block with at most ``threads`` BLAS threads (threadpoolctl).
-
-    Parameters
-    ----------
-    threads : int or None
-        BLAS threads inside the block (>= 1); None leaves the libraries' settings.
-    """
-    if threads is None:
-        yield
-        return
-    with threadpool_limits(limits=int(threads), user_api="blas"):
-        yield
 
 
 def _check_profiles(profiles, road_model: RoadModel) -> list[RoadProfile]:
@@ -109,15 +94,17 @@ class CrossingResult:
 
     B crossings, N steps, n_mon monitored points, n axles (of every vehicle of a platoon,
     front to rear: ``axle_vehicle`` says whose), n_v vehicle DOFs. The DAF is
-    nan where the static response at the point stays zero. Histories (B, N+1, ...) are present
-    when recorded (``simulate(record=...)``), else None.
+    nan where the static response at the point stays zero. Histories (B, N_r, ...) are present
+    when recorded (``simulate(record=...)``), else None; they are sampled on ``time``, every
+    ``record_interval``-th step: N_r = N // record_interval + 1 (N + 1 by default).
 
     Attributes
     ----------
     seeds : list of int
         Seed of each crossing's road (-1 where ``profiles`` were given), length B.
     time : numpy.ndarray
-        Time grid (s), shape (N+1,).
+        Times of the recorded samples (s), steps 0, k, 2k, ... (k = ``record_interval``),
+        shape (N_r,).
     monitor : numpy.ndarray
         Monitored deck positions (m), shape (n_mon,); the first is the primary point.
     daf : numpy.ndarray
@@ -140,25 +127,35 @@ class CrossingResult:
         The coupled model: ``modes``, ``full_model``, ``highest_mode_hz`` (Hz),
         ``state_size``.
     deflection : numpy.ndarray or None
-        Deck deflection at the monitored points (m, positive downward), (B, N+1, n_mon).
+        Deck deflection at the monitored points (m, positive downward), (B, N_r, n_mon).
     velocity : numpy.ndarray or None
-        Its rate (m/s, positive downward), (B, N+1, n_mon).
+        Its rate (m/s, positive downward), (B, N_r, n_mon).
     acceleration : numpy.ndarray or None
-        Deck acceleration at the monitored points (m/s^2, positive downward), (B, N+1, n_mon).
+        Deck acceleration at the monitored points (m/s^2, positive downward), (B, N_r, n_mon).
     bending_moment : numpy.ndarray or None
-        Bending moment at the monitored points (N m, sagging positive), (B, N+1, n_mon).
+        Bending moment at the monitored points (N m, sagging positive), (B, N_r, n_mon).
     static_deflection : numpy.ndarray or None
-        Static deflection under the axle loads where they are (m), (B, N+1, n_mon).
+        Static deflection under the axle loads where they are (m), (B, N_r, n_mon).
     contact_force : numpy.ndarray or None
-        Tyre compression (N; negative is lift-off), (B, N+1, n).
+        Tyre compression (N; negative is lift-off), (B, N_r, n).
     vehicle_displacement, vehicle_velocity : numpy.ndarray or None
-        Vehicle DOFs (m, rad; m/s, rad/s; upward, from static equilibrium), (B, N+1, n_v)
+        Vehicle DOFs (m, rad; m/s, rad/s; upward, from static equilibrium), (B, N_r, n_v)
         (``record`` entry ``"vehicle"``).
     body_acceleration : numpy.ndarray or None
-        Vertical acceleration of the body above each axle (m/s^2), (B, N+1, n)
+        Vertical acceleration of the body above each axle (m/s^2), (B, N_r, n)
         (``"vehicle"``).
     position : numpy.ndarray or None
-        Front-axle position (m, 0 at the deck entrance), (B, N+1).
+        Front-axle position (m, 0 at the deck entrance), (B, N_r).
+    vehicle_acceleration : numpy.ndarray or None
+        Acceleration of every vehicle DOF (m/s^2; rad/s^2 for a pitch DOF; upward, the DOFs
+        of ``vehicle_displacement``), (B, N_r, n_v) (``record`` entry
+        ``"vehicle_acceleration"``; sensor noise added where ``sensor_noise`` says).
+    contact_deflection : numpy.ndarray or None
+        Deck deflection under each axle (m, positive downward, the retained modes' deck that
+        the tyre rides; 0 while the axle is off the deck), (B, N_r, n) (``"contact_response"``).
+    road_elevation : numpy.ndarray or None
+        Road elevation under each axle (m, upward; the profile the solver uses, tyre patch
+        filter included), (B, N_r, n) (``"contact_response"``).
     axle_vehicle : numpy.ndarray
         Index of the vehicle of each axle (0: the front one; all 0 for one vehicle), (n,).
     static_axle_loads : numpy.ndarray
@@ -189,6 +186,9 @@ class CrossingResult:
     vehicle_velocity: np.ndarray | None = None
     body_acceleration: np.ndarray | None = None
     position: np.ndarray | None = None
+    vehicle_acceleration: np.ndarray | None = None
+    contact_deflection: np.ndarray | None = None
+    road_elevation: np.ndarray | None = None
     axle_vehicle: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     static_axle_loads: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -208,6 +208,18 @@ class CrossingResult:
             [reduce(a[..., self.axle_vehicle == k], axis=-1) for k in range(self.n_vehicles)],
             axis=-1,
         )
+
+    @property
+    def contact_profile(self) -> np.ndarray | None:
+        """Height of each tyre's contact point (m, upward), (B, N_r, n), or None.
+
+        ``road_elevation - contact_deflection``: the road profile on the deflected deck that
+        each tyre rides (the road alone off the deck); None unless ``"contact_response"`` was
+        recorded.
+        """
+        if self.road_elevation is None or self.contact_deflection is None:
+            return None
+        return self.road_elevation - self.contact_deflection
 
     @property
     def im(self) -> np.ndarray:
@@ -263,6 +275,9 @@ def simulate(
     direction: int = 1,
     monitor=None,
     record=("deflection", "contact_force"),
+    record_interval: int = 1,
+    sensor_noise: Mapping[str, float | Sequence[float]] | None = None,
+    noise_seed: int = 0,
     chunk_steps: int = 256,
     progress: Callable[[int, int], None] | None = None,
     blas_threads: int | None = DEFAULT_BLAS_THREADS,
@@ -304,7 +319,26 @@ def simulate(
         span 1, its quarter points, then midspan and quarter points of later spans).
     record : str or sequence of str
         Histories to keep (see :data:`vbi_env.core.response.RECORDABLE`, ``"all"`` or
-        ``()``).
+        ``()``); ``"vehicle_acceleration"`` and ``"contact_response"`` are the drive-by
+        records (docs/model.md §12).
+    record_interval : int
+        Keep every k-th step of the histories (k >= 1 steps; the sampling rate is
+        1 / (k dt) Hz): steps 0, k, 2k, ... <= N, on ``CrossingResult.time``. Point samples
+        of the solution, with no anti-aliasing filter; the DAF, the extremes and the physics
+        use every step whatever k.
+    sensor_noise : mapping, optional
+        Gaussian measurement noise added to drive-by records after the run, never to the
+        physics: ``{name: sigma}`` with ``name`` one of ``"vehicle_acceleration"`` (sigma in
+        m/s^2; rad/s^2 for a pitch DOF), ``"contact_deflection"``, ``"road_elevation"`` (m),
+        a record requested in ``record``; sigma >= 0 is the standard deviation of every
+        sample (not a density: it does not change with ``record_interval``), one number for
+        every channel or one per channel (n_v DOFs, n axles).
+    noise_seed : int
+        Seed of the noise (>= 0): the noise of a crossing and record is drawn from
+        ``numpy.random.default_rng(numpy.random.SeedSequence(noise_seed, spawn_key=(c, j)))``
+        with c the crossing's road seed (its index when ``profiles`` are given) and j the
+        record's index in ``("vehicle_acceleration", "contact_deflection",
+        "road_elevation")``, so the same seeds give the same noise, whatever the batch.
     chunk_steps : int
         Steps per batched call (memory grows with it), at most :data:`MAX_CHUNK_STEPS`.
     progress : callable, optional
@@ -347,6 +381,9 @@ def simulate(
             direction,
             monitor,
             record,
+            record_interval,
+            sensor_noise,
+            noise_seed,
             chunk_steps,
             progress,
             solver,
@@ -368,6 +405,9 @@ def _simulate(
     direction,
     monitor,
     record,
+    record_interval,
+    sensor_noise,
+    noise_seed,
     chunk_steps,
     progress,
     solver,
@@ -384,11 +424,15 @@ def _simulate(
         "simulate",
     )
     rec = _record(record)
+    interval = check_int("record_interval", record_interval, low=1)
+    noise = check_sensor_noise(sensor_noise, rec)
+    noise_seed = check_int("noise_seed", noise_seed, low=0)
     chunk_steps = check_int("chunk_steps", chunk_steps, low=1, high=MAX_CHUNK_STEPS)
     if progress is not None and not callable(progress):
         raise ConfigError(f"progress = {progress!r} is not allowed: must be a callable or None")
     model = build_model(bridge, vehicle, solver, scen.monitor)
     check_monitors(model)
+    sigmas = noise_levels(noise, model)
     road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))
     if profiles is None:
         seed_list = _seeds(0 if seeds is None else seeds)
@@ -426,28 +470,23 @@ def _simulate(
     while done < N:
         m = min(chunk_steps, N - done)
         resp = sim.advance(m, record=rec)
+        # the chunk's steps done+1 .. done+m: keep those that are multiples of the interval
+        kept = slice((-(done + 1)) % interval, None, interval) if interval > 1 else None
         done += m
-        for name in (
-            "deflection",
-            "velocity",
-            "acceleration",
-            "bending_moment",
-            "static_deflection",
-            "contact_force",
-            "vehicle_displacement",
-            "vehicle_velocity",
-            "body_acceleration",
-            "position",
-        ):
-            keep(name, getattr(resp, name))
+        for name in _HISTORIES:
+            value = getattr(resp, name)
+            keep(name, value if kept is None or value is None else value[kept])
         if progress is not None:
             progress(done, N)
     run = sim.running
     arrays = {k: np.swapaxes(np.concatenate(v, axis=0), 0, 1) for k, v in hist.items()}
+    if sigmas:
+        noise_keys = seed_list if seed_list[0] >= 0 else list(range(B))
+        add_sensor_noise(arrays, sigmas, noise_seed, noise_keys)
     daf_all = run.daf("deflection")
     return CrossingResult(
         seeds=seed_list,
-        time=np.arange(N + 1) * model.dt,
+        time=np.arange(0, N + 1, interval) * model.dt,
         monitor=model.monitor.copy(),
         daf=daf_all[:, 0].copy(),
         daf_all=daf_all,
@@ -464,6 +503,24 @@ def _simulate(
         static_axle_loads=np.array(model.static_loads, dtype=float),
         **arrays,
     )
+
+
+#: the ChunkResponse histories ``simulate`` keeps, in their CrossingResult order
+_HISTORIES = (
+    "deflection",
+    "velocity",
+    "acceleration",
+    "bending_moment",
+    "static_deflection",
+    "contact_force",
+    "vehicle_displacement",
+    "vehicle_velocity",
+    "body_acceleration",
+    "position",
+    "vehicle_acceleration",
+    "contact_deflection",
+    "road_elevation",
+)
 
 
 def _initial_record(sim: Simulator, rec, keep) -> None:
@@ -506,3 +563,12 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
             keep("body_acceleration", acc[None][..., m.vehicle.body_dof])
     if "position" in rec:
         keep("position", sim.x[None].copy())
+    if "vehicle_acceleration" in rec:
+        keep(
+            "vehicle_acceleration",
+            vehicle_accelerations(m, sim.s, sim.T, coef.fv_known[:, 0])[None],
+        )
+    if "contact_response" in rec:
+        keep("contact_deflection", contact_deflections(coef.phi[:, 0], sim.s[:, m.iq])[None])
+        road_r, _ = sim.roads.evaluate(coef.positions[:, 0], per_profile=True)
+        keep("road_elevation", road_r[None])
