@@ -101,3 +101,27 @@ def test_results_do_not_depend_on_the_blas_threads_at_start_up():
     one, two = _daf_in_child("1"), _daf_in_child("2")
     assert one == two
     assert np.isfinite([float.fromhex(d) for d in one]).all()
+
+
+def test_a_model_is_the_same_whatever_blas_setting_builds_it():
+    """build_model (and the bridge's eigenproblem) run under one BLAS thread, so the cached
+    model an env (which leaves the BLAS setting alone) and simulate share is the same bit for
+    bit whichever caller builds it first (the v1 golden rollouts failed after a simulate call
+    had built their model under another thread count)."""
+    from vbi_env.core import plan
+
+    def fresh(threads: int):
+        plan._model.cache_clear()
+        plan._bridge.cache_clear()
+        with threadpool_limits(limits=threads, user_api="blas"):
+            model = plan.build_model("nguyen-tri-phuong", "foton-dumper")
+            frequencies, shapes = model.bridge.modes()
+            return shapes.copy(), frequencies.copy()
+
+    try:
+        shapes_1, freqs_1 = fresh(1)
+        shapes_2, freqs_2 = fresh(2)
+    finally:
+        plan._model.cache_clear()
+        plan._bridge.cache_clear()
+    assert np.array_equal(shapes_1, shapes_2) and np.array_equal(freqs_1, freqs_2)

@@ -8,7 +8,8 @@ a change that is meant to alter that version's trajectories (none is: v0 and v1 
     python -m tests.envs.golden v1     # from the repository root; writes tests/data/v1_golden.npz
 
 ``tests/data/v0_golden.npz`` was written at commit 75389fa (OpenBLAS SkylakeX kernels),
-``tests/data/v1_golden.npz`` at the commit that added it (OpenBLAS Haswell kernels, AMD EPYC).
+``tests/data/v1_golden.npz`` at the commit that built every model under one BLAS thread
+(OpenBLAS Haswell kernels, AMD EPYC).
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ import gymnasium as gym
 import numpy as np
 
 import vbi_env  # noqa: F401  (registers the env ids)
-from vbi_env.core.reproducibility import assert_reproducible
+from vbi_env.core.reproducibility import (
+    REPRODUCIBILITY_RTOL,
+    RUNNING_RATIO_RTOL,
+    assert_reproducible,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -180,13 +185,22 @@ def stored(version: str, name: str) -> dict[str, np.ndarray]:
         return {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith(name + "/")}
 
 
+#: The running ratios R_D(t) / R_S(t) among the recorded arrays (``RUNNING_RATIO_RTOL``).
+RUNNING_RATIOS = frozenset({"info.daf", "info.im", "info.daf_monitors"})
+
+
 def assert_unchanged(version: str, case: Case) -> None:
     """Replay ``case`` and compare every array with the stored one under the policy."""
     expected = stored(version, case.name)
     got = rollout(case)
-    assert sorted(got) == sorted(expected)
+    # new info keys are allowed (CHANGELOG: versioning policy); every recorded one must stay
+    missing = sorted(set(expected) - set(got))
+    assert not missing, f"{case.name}: no longer recorded: {missing}"
     for key, want in expected.items():
-        assert_reproducible(got[key], want, float32=key == "obs", err_msg=f"{case.name}: {key}")
+        rtol = RUNNING_RATIO_RTOL if key in RUNNING_RATIOS else REPRODUCIBILITY_RTOL
+        assert_reproducible(
+            got[key], want, float32=key == "obs", rtol=rtol, err_msg=f"{case.name}: {key}"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,6 +24,7 @@ from vbi_env.config import (
     SupportConfig,
     config_to_dict,
 )
+from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 
 __all__ = ["Bridge", "build_bridge", "hermite_shape"]
 
@@ -338,7 +339,10 @@ class Bridge:
     # ---------------------------------------------------------------- modes and damping
     @cached_property
     def _eig(self) -> tuple[np.ndarray, np.ndarray]:
-        w2, vec = scipy.linalg.eigh(self.stiffness_matrix, self.mass_matrix)
+        # under one BLAS thread whatever the caller's setting: LAPACK rounds the eigenproblem
+        # differently under another thread count, and every modal result inherits it
+        with blas_limit(DEFAULT_BLAS_THREADS):
+            w2, vec = scipy.linalg.eigh(self.stiffness_matrix, self.mass_matrix)
         if not (np.all(np.isfinite(w2)) and w2[0] > 0.0 and w2[-1] < MAX_EIGEN_SPREAD * w2[0]):
             raise ConfigError(
                 f"bridge = {self.config.name!r} is not allowed: its eigenvalues omega^2 span "

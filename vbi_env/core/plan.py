@@ -29,6 +29,7 @@ import numpy as np
 from vbi_env.config import BridgeConfig, ConfigError, SolverConfig, VehicleConfig, coerce_vehicle
 from vbi_env.core.bridge import Bridge
 from vbi_env.core.model import CoupledModel, check_time_step
+from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.road import RoadModel
 from vbi_env.core.vehicle import RigidBodyVehicle, Vehicle, build_vehicle
 
@@ -66,7 +67,10 @@ def _vehicle(cfg: VehicleConfig) -> Vehicle | RigidBodyVehicle:
 def _model(
     bridge: BridgeConfig, vehicle: VehicleConfig, solver: SolverConfig, monitor
 ) -> CoupledModel:
-    return CoupledModel(_bridge(bridge), _vehicle(vehicle), solver, monitor)
+    # under one BLAS thread: the cached model is then the same whichever caller (an env, which
+    # leaves the BLAS setting alone, or simulate) builds it first
+    with blas_limit(DEFAULT_BLAS_THREADS):
+        return CoupledModel(_bridge(bridge), _vehicle(vehicle), solver, monitor)
 
 
 def build_model(bridge=None, vehicle=None, solver=None, monitor=None) -> CoupledModel:

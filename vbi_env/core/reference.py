@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vbi_env.core.bridge import Bridge
+from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.road import RoadProfile
-from vbi_env.core.simulate import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.vehicle import Vehicle
 
 __all__ = ["ReferenceResult", "reference_crossing"]

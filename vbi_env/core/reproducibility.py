@@ -15,6 +15,8 @@ The policy, written once (docs/validation.md, *Reproducibility policy*, explains
     ``|a - b| <= REPRODUCIBILITY_RTOL * (|b| + scale)``, where ``scale`` is the largest
     magnitude of the compared block (a history, or each column of one): entries that pass
     through zero inherit the block's absolute accuracy, not an impossible relative one.
+  - **running ratios** (the running DAF histories of ``info``, R_D(t) / R_S(t), whose
+    denominator starts from zero): ``RUNNING_RATIO_RTOL`` instead of ``REPRODUCIBILITY_RTOL``.
   - **float32 observations** (the Gymnasium boundary): within ``OBSERVATION_ULPS`` float32
     units in the last place of the stored value, or ``OBSERVATION_ULPS`` float32 epsilons of
     the block's scale. A float64 difference of 1e-9 flips the rounding of about one entry in
@@ -34,18 +36,23 @@ ulp in 4-16 % of the observation entries.
 
 from __future__ import annotations
 
+import contextlib
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 __all__ = [
+    "DEFAULT_BLAS_THREADS",
     "LEARNED_POLICY_RTOL",
     "OBSERVATION_ULPS",
     "REPRODUCIBILITY_RTOL",
+    "RUNNING_RATIO_RTOL",
     "NumberMismatch",
     "assert_reproducible",
+    "blas_limit",
     "compare_printed_text",
     "mismatches",
     "printed_matches",
@@ -63,12 +70,42 @@ REPRODUCIBILITY_RTOL = 1e-7
 #: Float32 units in the last place that a float32 observation may move across machines.
 OBSERVATION_ULPS = 4
 
+#: Relative agreement, of their block's scale, of running ratios whose denominator starts from
+#: zero: the running DAF histories (``info["daf"]``, ``"im"``, ``"daf_monitors"``), R_D(t) /
+#: R_S(t). Early in a crossing R_S(t) is a small fraction of its final value, so the ratio's
+#: error is the responses' relative error times R_S,final / R_S(t). Measured: 1.7e-7 of the
+#: block's scale between models built under 1 and 2 BLAS threads (v1 golden rollouts), 7e-8
+#: between OpenBLAS's Haswell and SkylakeX kernels (v0); the final DAFs agree to 7e-9.
+RUNNING_RATIO_RTOL = 1e-6
+
 #: Relative agreement across machines of results of a learned policy's rollouts (returns, DAFs,
 #: travel times of ``vbi-bench``'s learned rows): the float32 network rounds an action one ulp
 #: differently, the closed loop carries it (measured: 1.4e-5 with torch 2.13.0+cpu, SB3 2.9.2).
 LEARNED_POLICY_RTOL = 1e-4
 
 _FLOAT32_EPS = float(np.finfo(np.float32).eps)
+
+#: BLAS threads inside ``simulate``, ``reference_crossing`` and every model build (the bridge's
+#: eigenproblem) unless told otherwise: LAPACK's generalized eigensolver rounds differently
+#: under another thread count, so a model built under one thread is the same whatever the
+#: caller's setting, and the same model serves a ``simulate`` call and an env in one process.
+DEFAULT_BLAS_THREADS = 1
+
+
+@contextlib.contextmanager
+def blas_limit(threads: int | None) -> Iterator[None]:
+    """Run the block with at most ``threads`` BLAS threads (threadpoolctl).
+
+    Parameters
+    ----------
+    threads : int or None
+        BLAS threads inside the block (>= 1); None leaves the libraries' settings.
+    """
+    if threads is None:
+        yield
+        return
+    with threadpool_limits(limits=int(threads), user_api="blas"):
+        yield
 
 
 def _block_scale(expected: np.ndarray, axis: int | None) -> np.ndarray:
