@@ -506,9 +506,9 @@ def config_to_dict(obj: Any) -> Any:
             key = f.metadata.get("key", f.name)
             value = config_to_dict(getattr(obj, f.name))
             declared = f.metadata.get("param")
-            if declared is not None and declared.omit_default:
-                if value == config_to_dict(declared.default):
-                    continue
+            omitted = declared is not None and declared.omit_default
+            if omitted and value == config_to_dict(declared.default):
+                continue
             out[key] = value
         return out
     if isinstance(obj, tuple | list):

@@ -28,7 +28,7 @@ from vbi_env.core.kinematics import constant_acceleration, constant_speed, stop_
 from vbi_env.core.model import CoupledModel
 from vbi_env.core.response import STATE_RECORDS, ChunkResponse, chunk_response
 from vbi_env.core.road import RoadTable
-from vbi_env.core.states import CrossingStates
+from vbi_env.core.states import CrossingStates, _same
 
 __all__ = ["KERNEL_MAX_SHARED_BATCH", "KernelBackend", "NumpyBackend", "choose_backend"]
 
@@ -111,8 +111,40 @@ class NumpyBackend:
         states.put(rows, sub)
         return resp
 
+    def advance_piecewise(
+        self, states: CrossingStates, roads: RoadTable, steps, accel: np.ndarray, rows=None
+    ) -> ChunkResponse:
+        """Advance rows ``rows`` (all if None) by segments of piecewise-constant acceleration.
+
+        ``steps`` (n_seg,) are the integrator steps of each segment (>= 1; a 0 ends them) and
+        ``accel`` (B, n_seg) the acceleration (m/s^2) held over each. The same, bit for bit, as
+        one :meth:`advance` per segment (what the numpy path runs), and as atomic as one: nothing
+        changes when it raises :class:`NonFiniteStateError`. The compiled kernel runs every
+        segment in one call. Returns the extremes over all segments (no histories).
+        """
+        steps = [int(m) for m in steps]
+        steps = steps[: steps.index(0)] if 0 in steps else steps
+        resp = self._compiled_piecewise(states, roads, steps, accel, rows)
+        if resp is not None:
+            return resp
+        every = np.arange(states.batch) if rows is None else rows
+        saved = states.take(every)
+        out: ChunkResponse | None = None
+        try:
+            for seg, m in enumerate(steps):
+                part = self.advance(states, roads, m, accel[:, seg], frozenset(), rows)
+                out = part if out is None else _extremes(out, part)
+        except NonFiniteStateError:
+            states.put(every, saved)
+            raise
+        return out
+
     def _compiled(self, states, roads, m_steps, accel, record, rows) -> ChunkResponse | None:
         """Run the compiled path; None where there is none or it does not take the chunk."""
+        return None
+
+    def _compiled_piecewise(self, states, roads, steps, accel, rows) -> ChunkResponse | None:
+        """Run all segments on the compiled path; None where it does not take them."""
         return None
 
     def _advance(self, states, roads, m_steps, accel, record) -> ChunkResponse:
@@ -267,24 +299,60 @@ class KernelBackend(NumpyBackend):
             x, v, _, a, _ = states.kinematics(
                 m_steps, dt, accel, index=rows, allow_shared=False, ends=True
             )
-            return self._kernel(states, roads, m_steps, accel, x, v, a, rows)
-        x, v, _, a, shared = states.kinematics(m_steps, dt, accel, ends=True)
-        if shared and not self.when_shared:
-            return None
-        return self._kernel(states, roads, m_steps, accel, x, v, a, None)
+        else:
+            x, v, _, a, shared = states.kinematics(m_steps, dt, accel, ends=True)
+            if shared and not self.when_shared:
+                return None
+        B = states.batch
+        if accel is not None:
+            held = np.ascontiguousarray(accel, dtype=float)[None]
+            starts = (states.x[None], states.speed[None], held)
+        else:
+            starts = (states.x_origin[None], states.speed[None], np.zeros((1, B)))
+        ends = (x[:, -1], v[:, -1], None if a is None else a[:, -2])
+        return self._kernel(
+            states, roads, np.array([m_steps]), starts, ends, accel is not None, rows
+        )
 
-    def _kernel(self, states, roads, m_steps, accel, x, v, a, rows) -> ChunkResponse:
-        """Run the compiled kernel on ``rows`` (all if None).
+    def _compiled_piecewise(self, states, roads, steps, accel, rows) -> ChunkResponse | None:
+        """All segments in one kernel call, where each would have taken the kernel alone.
 
-        x, v, a are the kinematics of those rows (at least the last two steps' columns).
-        Nothing changes when a state turns non-finite.
+        Each segment starts from the kinematics (position, speed) the previous one ends with,
+        computed as :meth:`CrossingStates.kinematics` computes them between calls.
+        """
+        dt, B = self.model.dt, states.batch
+        sel = np.arange(B) if rows is None else rows
+        n_seg = len(steps)
+        x_start, v_start = np.zeros((n_seg, B)), np.zeros((n_seg, B))
+        acc = np.zeros((n_seg, B))
+        x0, v0, step = states.x[sel], states.speed[sel], states.step[sel]
+        a_end = None
+        for seg, m in enumerate(steps):
+            a = np.ascontiguousarray(accel[sel, seg], dtype=float)
+            if rows is None and not self.when_shared and _same(x0, v0, a, step):
+                return None  # the numpy GEMM path takes a shared chunk: segment by segment
+            x_start[seg, sel], v_start[seg, sel], acc[seg, sel] = x0, v0, a
+            tau = np.array([m - 1, m]) * dt
+            x, v, aa = constant_acceleration(
+                x0[:, None], v0[:, None], a[:, None], tau[None, :], stop_time(v0, a)[:, None]
+            )
+            x0, v0, a_end = x[:, -1], v[:, -1], aa[:, -2]
+            step = step + m
+        seg_steps = np.array(steps, dtype=np.int64)
+        return self._kernel(
+            states, roads, seg_steps, (x_start, v_start, acc), (x0, v0, a_end), True, rows
+        )
+
+    def _kernel(self, states, roads, seg_steps, starts, ends, controlled, rows) -> ChunkResponse:
+        """Run the compiled kernel on ``rows`` (all if None) over the segments ``seg_steps``.
+
+        ``starts`` = (x, v, accel) (n_seg, B) at each segment's start; ``ends`` = the rows'
+        position, speed and effective acceleration (len(rows),) after the last step. Nothing
+        changes when a state turns non-finite.
         """
         model, B = self.model, states.batch
-        controlled = accel is not None
-        if controlled:
-            x_start, acc = states.x, np.ascontiguousarray(accel, dtype=float)
-        else:
-            x_start, acc = states.x_origin, np.zeros(B)
+        m_steps = int(seg_steps.sum())
+        x_start, v_start, acc = starts
         sel = np.arange(B) if rows is None else rows
         nb = len(sel)
         nm, n = model.n_monitor, model.n_axles
@@ -303,11 +371,11 @@ class KernelBackend(NumpyBackend):
             (
                 controlled,
                 x_start,
-                states.speed,
+                v_start,
                 acc,
                 states.step,
                 model.dt,
-                m_steps,
+                seg_steps,
                 self.direction,
             ),
             self._arrays,
@@ -337,10 +405,10 @@ class KernelBackend(NumpyBackend):
                 np.maximum(run.static_moment, chunk_static[:, nm:], out=run.static_moment)
             np.minimum(run.min_contact_force, chunk_min, out=run.min_contact_force)
             states.step += m_steps
-            states.x[:] = x[:, -1]
-            states.speed[:] = v[:, -1]
+            states.x[:] = ends[0]
+            states.speed[:] = ends[1]
             if controlled:
-                states.accel[:] = a[:, -2]
+                states.accel[:] = ends[2]
         else:
             run.dynamic_deflection[sel] = np.maximum(run.dynamic_deflection[sel], defl)
             run.max_body_acceleration[sel] = np.maximum(run.max_body_acceleration[sel], body)
@@ -352,16 +420,25 @@ class KernelBackend(NumpyBackend):
                 run.static_moment[sel] = np.maximum(run.static_moment[sel], chunk_static[:, nm:])
             run.min_contact_force[sel] = np.minimum(run.min_contact_force[sel], chunk_min)
             states.step[sel] += m_steps
-            states.x[sel] = x[:, -1]
-            states.speed[sel] = v[:, -1]
+            states.x[sel] = ends[0]
+            states.speed[sel] = ends[1]
             if controlled:
-                states.accel[sel] = a[:, -2]
+                states.accel[sel] = ends[2]
         states.s, states.T, states.w_prev, states.monitored = s_out, T_new, w_new, mon_out
         return ChunkResponse(
             max_deflection=defl,
             max_body_acceleration=body,
             min_contact_force=chunk_min,
         )
+
+
+def _extremes(a: ChunkResponse, b: ChunkResponse) -> ChunkResponse:
+    """Combine the extremes of two consecutive chunks of the same rows (no histories)."""
+    return ChunkResponse(
+        max_deflection=np.maximum(a.max_deflection, b.max_deflection),
+        max_body_acceleration=np.maximum(a.max_body_acceleration, b.max_body_acceleration),
+        min_contact_force=np.minimum(a.min_contact_force, b.min_contact_force),
+    )
 
 
 def choose_backend(

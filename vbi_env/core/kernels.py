@@ -1118,7 +1118,7 @@ def _lanes(
     accel,
     step0,
     dt,
-    m,
+    seg_steps,
     direction,
     nodes,
     elem_len,
@@ -1174,7 +1174,14 @@ def _lanes(
     chunk_mincomp,
     finite,
 ):
-    """Advance the crossings ``rows`` by m steps, in lock-step blocks (module docstring).
+    """Advance the crossings ``rows`` by segments of steps, in lock-step blocks (module docstring).
+
+    ``seg_steps`` (n_seg,) gives the steps of each segment (a 0 ends the list); ``x_start``,
+    ``v_start`` and ``accel`` are (n_seg, B): each crossing's position, speed and held
+    acceleration at the start of each segment. Each segment runs exactly as a call of its own
+    would (its workspaces set up from the carried state and written back at its end), so a call
+    of several segments gives bit for bit what one call per segment gives; the chunk extremes
+    are taken over all of them.
 
     Blocks of ``len(lane_t)`` lanes, a compile-time constant like the axle count (tuple
     lengths), so that LLVM sees fixed strides and trip counts, one after the other; in the
@@ -1211,180 +1218,198 @@ def _lanes(
         )
         _, _, I_Y, I_YM, I_ST, FI = lay[1]
         FM = lay[2] + 4 * n
-        # ---- per-lane inputs (lanes beyond the block repeat its last crossing)
-        lane_row = np.empty(nl, dtype=np.int64)
-        x0 = np.empty(nl)
-        v0 = np.empty(nl)
-        acc = np.empty(nl)
-        tstop = np.empty(nl)
-        st0 = np.empty(nl)
-        for ln in range(nl):
-            b = rows[lo + min(ln, nb - 1)]
-            lane_row[ln] = b
-            x0[ln] = x_start[b]
-            v0[ln] = v_start[b]
-            acc[ln] = accel[b]
-            st0[ln] = step0[b]
-            tstop[ln] = -v0[ln] / acc[ln] if acc[ln] < 0.0 else np.inf
-        # ---- workspaces (zero: off-deck coefficients, zero maxima) and lane caches
-        MB = np.zeros((K, FM, NP))
-        IB = np.zeros((nm2, FI, NP))
-        AB = np.zeros(FA * NP)
-        ecur = np.full((n, nl), -1, dtype=np.int64)
-        elo = np.full((n, nl), np.inf)  # the element (or off-deck range) an axle is in: [elo, ehi)
-        ehi = np.full((n, nl), -np.inf)
-        xb = np.zeros((n, nl))
-        le = np.ones((n, nl))
-        moved = np.zeros(nl, dtype=np.bool_)
-        rcell = np.full((n, nl), np.nan)  # road-table cell under each axle (as float), nan = none
-        rv = np.zeros((6, n, nl))
-        roff = np.zeros((n, nl), dtype=np.bool_)
-        for ln in range(nl):
-            b = lane_row[ln]
-            for k in range(K):
-                MB[k, M_WQ, ln] = w_prev[b, k]
-                MB[k, M_WQD, ln] = w_prev[b, K + k]
-            for i in range(n):
-                AB[(TF + i) * NP + ln] = T_state[b, i]
-                AB[(CMIN + i) * NP + ln] = np.inf
-                for s_ in range(4):
-                    r_ = slot_idx[i, s_]
-                    if r_ >= 0:
-                        AB[(ZW + 4 * i + s_) * NP + ln] = w_prev[b, 2 * K + r_]
-
-        for j in range(m + 1):
-            _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB)
-            _track_elements(
-                lay,
-                n,
-                nl,
-                K,
-                off_t,
-                direction,
-                nodes,
-                elem_len,
-                poly,
-                ecur,
-                elo,
-                ehi,
-                xb,
-                le,
-                moved,
-                MB,
-                IB,
-                AB,
-            )
-            _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB)
-            if j == 0:
-                _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB)
-                if dense:
-                    _start_dense(lay, n, nl, S_dense, dgv, AB)
+        steps_before = 0
+        for seg in range(seg_steps.shape[0]):
+            m = seg_steps[seg]
+            if m == 0:
+                break
+            # ---- per-lane inputs (lanes beyond the block repeat its last crossing)
+            lane_row = np.empty(nl, dtype=np.int64)
+            x0 = np.empty(nl)
+            v0 = np.empty(nl)
+            acc = np.empty(nl)
+            tstop = np.empty(nl)
+            st0 = np.empty(nl)
+            for ln in range(nl):
+                b = rows[lo + min(ln, nb - 1)]
+                lane_row[ln] = b
+                x0[ln] = x_start[seg, b]
+                v0[ln] = v_start[seg, b]
+                acc[ln] = accel[seg, b]
+                st0[ln] = step0[b] + steps_before
+                tstop[ln] = -v0[ln] / acc[ln] if acc[ln] < 0.0 else np.inf
+            # ---- workspaces (zero: off-deck coefficients, zero maxima) and lane caches
+            MB = np.zeros((K, FM, NP))
+            IB = np.zeros((nm2, FI, NP))
+            AB = np.zeros(FA * NP)
+            ecur = np.full((n, nl), -1, dtype=np.int64)
+            # the element (or off-deck range) an axle is in: [elo, ehi)
+            elo = np.full((n, nl), np.inf)
+            ehi = np.full((n, nl), -np.inf)
+            xb = np.zeros((n, nl))
+            le = np.ones((n, nl))
+            moved = np.zeros(nl, dtype=np.bool_)
+            # road-table cell under each axle (as float), nan = none
+            rcell = np.full((n, nl), np.nan)
+            rv = np.zeros((6, n, nl))
+            roff = np.zeros((n, nl), dtype=np.bool_)
+            for ln in range(nl):
+                b = lane_row[ln]
+                for k in range(K):
+                    MB[k, M_WQ, ln] = w_prev[b, k]
+                    MB[k, M_WQD, ln] = w_prev[b, K + k]
                 for i in range(n):
-                    for ln in range(nl):
-                        AB[(FVB + i) * NP + ln] = AB[(FVN + i) * NP + ln]
-                continue
-            if not road_smooth:
-                _road(
+                    AB[(TF + i) * NP + ln] = T_state[b, i]
+                    AB[(CMIN + i) * NP + ln] = np.inf
+                    for s_ in range(4):
+                        r_ = slot_idx[i, s_]
+                        if r_ >= 0:
+                            AB[(ZW + 4 * i + s_) * NP + ln] = w_prev[b, 2 * K + r_]
+
+            for j in range(m + 1):
+                _kinematics(nl, j, dt, controlled, x0, v0, acc, tstop, st0, AB)
+                _track_elements(
                     lay,
                     n,
                     nl,
+                    K,
                     off_t,
-                    lane_row,
-                    road_vals,
-                    road_x0,
-                    road_h,
-                    amps,
-                    phases,
-                    wavenum,
-                    rcell,
-                    rv,
-                    roff,
+                    direction,
+                    nodes,
+                    elem_len,
+                    poly,
+                    ecur,
+                    elo,
+                    ehi,
+                    xb,
+                    le,
+                    moved,
+                    MB,
+                    IB,
                     AB,
                 )
-            _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
-            _static_shapes(lay, n, nl, nm2, W_t, IB, AB)
-            if dense:
-                _vehicle_solve_dense(
-                    lay,
-                    n,
-                    nl,
-                    S_dense,
-                    dphi,
-                    dgam,
-                    dgv,
-                    dcz_t,
-                    dby,
-                    dbt,
-                    dbf,
-                    a0_t,
-                    kc_t,
-                    cc_t,
-                    W_t,
-                    tl,
-                    AB,
-                )
-            else:
-                _vehicle_solve(
-                    lay,
-                    n,
-                    nl,
-                    phi4_t,
-                    gb4_t,
-                    gv4_t,
-                    kb4_t,
-                    cs_t,
-                    tb_t,
-                    ibm_t,
-                    a0_t,
-                    kc_t,
-                    cc_t,
-                    W_t,
-                    tl,
-                    AB,
-                )
-            if j == m:  # the predictor that continues from s_m is w_{m-1}
-                for ln in range(nb):
-                    b = lane_row[ln]
-                    for k in range(K):
-                        w_prev[b, k] = MB[k, M_WQ, ln]
-                        w_prev[b, K + k] = MB[k, M_WQD, ln]
+                _body_forces(lay, n, nl, engine, ea_t, two_pi_f, ep_t, controlled, lt_t, AB)
+                if j == 0:
+                    _start(lay, n, nl, K, W_t, g0, g1, gfac, gv4_t, MB, AB)
+                    if dense:
+                        _start_dense(lay, n, nl, S_dense, dgv, AB)
                     for i in range(n):
-                        for s_ in range(4):
-                            r_ = slot_idx[i, s_]
-                            if r_ >= 0:
-                                w_prev[b, 2 * K + r_] = AB[(ZW + 4 * i + s_) * NP + ln]
-            _update_outputs(
-                lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac, MB, IB, AB
-            )
-            _finish_outputs(lay, n, nl, nm2, sfac, IB, AB)
-        # ---- results: states by row, chunk extremes by position in ``rows``
-        for ln in range(nb):
-            b = lane_row[ln]
-            pos = lo + ln
-            ok = True
-            for k in range(K):
-                q = MB[k, M_Q, ln]
-                qd = MB[k, M_QD, ln]
-                s_out[b, k] = q
-                s_out[b, K + k] = qd
-                ok &= np.isfinite(q) & np.isfinite(qd)
-            for i in range(n):
-                for s_ in range(4):
-                    r_ = slot_idx[i, s_]
-                    if r_ >= 0:
-                        z = AB[(ZS + 4 * i + s_) * NP + ln]
-                        s_out[b, 2 * K + r_] = z
-                        ok &= np.isfinite(z)
-                t_ = AB[(TF + i) * NP + ln]
-                T_state[b, i] = t_
-                ok &= np.isfinite(t_)
-                chunk_mincomp[pos, i] = AB[(CMIN + i) * NP + ln]
-                chunk_max[pos, nm2 + i] = AB[(BYM + i) * NP + ln]
-            for mo in range(nm2):
-                mon_out[b, mo] = IB[mo, I_Y, ln]
-                chunk_static[pos, mo] = IB[mo, I_ST, ln]
-                chunk_max[pos, mo] = IB[mo, I_YM, ln]
-            finite[pos] = ok
+                        for ln in range(nl):
+                            AB[(FVB + i) * NP + ln] = AB[(FVN + i) * NP + ln]
+                    continue
+                if not road_smooth:
+                    _road(
+                        lay,
+                        n,
+                        nl,
+                        off_t,
+                        lane_row,
+                        road_vals,
+                        road_x0,
+                        road_h,
+                        amps,
+                        phases,
+                        wavenum,
+                        rcell,
+                        rv,
+                        roff,
+                        AB,
+                    )
+                _predict_contact(lay, n, nl, K, bphi, g0, g1, W_t, kc_t, cc_t, gfac, MB, AB)
+                _static_shapes(lay, n, nl, nm2, W_t, IB, AB)
+                if dense:
+                    _vehicle_solve_dense(
+                        lay,
+                        n,
+                        nl,
+                        S_dense,
+                        dphi,
+                        dgam,
+                        dgv,
+                        dcz_t,
+                        dby,
+                        dbt,
+                        dbf,
+                        a0_t,
+                        kc_t,
+                        cc_t,
+                        W_t,
+                        tl,
+                        AB,
+                    )
+                else:
+                    _vehicle_solve(
+                        lay,
+                        n,
+                        nl,
+                        phi4_t,
+                        gb4_t,
+                        gv4_t,
+                        kb4_t,
+                        cs_t,
+                        tb_t,
+                        ibm_t,
+                        a0_t,
+                        kc_t,
+                        cc_t,
+                        W_t,
+                        tl,
+                        AB,
+                    )
+                if j == m:  # the predictor that continues from s_m is w_{m-1}
+                    for ln in range(nb):
+                        b = lane_row[ln]
+                        for k in range(K):
+                            w_prev[b, k] = MB[k, M_WQ, ln]
+                            w_prev[b, K + k] = MB[k, M_WQD, ln]
+                        for i in range(n):
+                            for s_ in range(4):
+                                r_ = slot_idx[i, s_]
+                                if r_ >= 0:
+                                    w_prev[b, 2 * K + r_] = AB[(ZW + 4 * i + s_) * NP + ln]
+                _update_outputs(
+                    lay, n, nl, K, nm2, g0, g1, inv_omega2, out_rows, gfac, sfac, MB, IB, AB
+                )
+                _finish_outputs(lay, n, nl, nm2, sfac, IB, AB)
+            # ---- results: states by row, chunk extremes by position in ``rows``
+            for ln in range(nb):
+                b = lane_row[ln]
+                pos = lo + ln
+                ok = True
+                for k in range(K):
+                    q = MB[k, M_Q, ln]
+                    qd = MB[k, M_QD, ln]
+                    s_out[b, k] = q
+                    s_out[b, K + k] = qd
+                    ok &= np.isfinite(q) & np.isfinite(qd)
+                for i in range(n):
+                    for s_ in range(4):
+                        r_ = slot_idx[i, s_]
+                        if r_ >= 0:
+                            z = AB[(ZS + 4 * i + s_) * NP + ln]
+                            s_out[b, 2 * K + r_] = z
+                            ok &= np.isfinite(z)
+                    t_ = AB[(TF + i) * NP + ln]
+                    T_state[b, i] = t_
+                    ok &= np.isfinite(t_)
+                    c_min = AB[(CMIN + i) * NP + ln]
+                    c_body = AB[(BYM + i) * NP + ln]
+                    if seg == 0:
+                        chunk_mincomp[pos, i] = c_min
+                        chunk_max[pos, nm2 + i] = c_body
+                    else:  # the extremes over every segment of the call
+                        chunk_mincomp[pos, i] = min(chunk_mincomp[pos, i], c_min)
+                        chunk_max[pos, nm2 + i] = max(chunk_max[pos, nm2 + i], c_body)
+                for mo in range(nm2):
+                    mon_out[b, mo] = IB[mo, I_Y, ln]
+                    if seg == 0:
+                        chunk_static[pos, mo] = IB[mo, I_ST, ln]
+                        chunk_max[pos, mo] = IB[mo, I_YM, ln]
+                    else:
+                        chunk_static[pos, mo] = max(chunk_static[pos, mo], IB[mo, I_ST, ln])
+                        chunk_max[pos, mo] = max(chunk_max[pos, mo], IB[mo, I_YM, ln])
+                finite[pos] = ok if seg == 0 else finite[pos] and ok
+            steps_before += m
 
 
 # ------------------------------------------------------------------------------------------
@@ -1561,8 +1586,10 @@ def _first_use(width: int, n_axles: int, call) -> None:
 def newmark_kernel(rows, kinematics, model, road, state, chunk, threads: int | None = None) -> None:
     """Advance the crossings ``rows`` by m steps, in place.
 
-    ``kinematics`` = (controlled, x_start, v_start, accel, step0, dt, m, direction), arrays
-    (B,); ``model`` = :func:`model_arrays`; ``road`` = (values, x0, spacing, smooth,
+    ``kinematics`` = (controlled, x_start, v_start, accel, step0, dt, seg_steps, direction):
+    ``x_start``, ``v_start``, ``accel`` (n_seg, B), ``step0`` (B,), ``seg_steps`` (n_seg,) the
+    steps of each segment of piecewise-constant acceleration (one segment: a plain chunk of m
+    steps); ``model`` = :func:`model_arrays`; ``road`` = (values, x0, spacing, smooth,
     amplitudes, phases, wavenumbers) of the :class:`~vbi_env.core.road.RoadTable`;
     ``state`` = (w_prev, T, s_out, mon_out), arrays (B, ...) of which the rows ``rows`` are
     updated: the carried predictor and forces, the final states and the last monitored
@@ -1593,7 +1620,8 @@ def newmark_kernel(rows, kinematics, model, road, state, chunk, threads: int | N
 
     blocks = plan(rows.shape[0])
     threads = THREADS if threads is None else max(1, int(threads))
-    work = sum(w if w > 1 else NARROW_COST * (hi - lo) for lo, hi, w in blocks) * kinematics[6]
+    steps = int(np.sum(kinematics[6]))
+    work = sum(w if w > 1 else NARROW_COST * (hi - lo) for lo, hi, w in blocks) * steps
     if threads < 2 or work < THREAD_WORK:
         run(blocks)
         return

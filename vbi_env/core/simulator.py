@@ -230,6 +230,61 @@ class Simulator:
             accel = None
         return self.backend.advance(self.state, self.roads, m_steps, accel, frozenset(record), rows)
 
+    def advance_piecewise(self, steps, accel, rows=None) -> ChunkResponse:
+        """Advance controlled crossings by segments of piecewise-constant acceleration.
+
+        The same, bit for bit, as ``advance(steps[k], accel[:, k], rows=rows)`` for each
+        segment k in turn (and as atomic as one call: nothing changes when it raises), in one
+        call of the compiled kernel where it runs: what a control task's decision interval of
+        several actuator sub-intervals costs once instead of once per sub-interval.
+
+        Parameters
+        ----------
+        steps : sequence of int
+            (n_seg,) integrator steps of each segment (>= 0; the first 0 ends the segments,
+            so that rows whose episode ends early can share a call's layout).
+        accel : array_like
+            (B, n_seg) longitudinal accelerations (m/s^2) held over each segment.
+        rows : array_like of int, optional
+            Indices of the crossings to advance (the others stay as they are); None for all.
+
+        Returns
+        -------
+        ChunkResponse
+            The extremes over all segments (``max_deflection``, ``max_body_acceleration``,
+            ``min_contact_force``), for the advanced rows only when ``rows`` is given.
+
+        Raises
+        ------
+        NonFiniteStateError
+            A crossing's state turned non-finite; nothing changed.
+        """
+        if not self.controlled:
+            raise ValueError("advance_piecewise needs a controlled simulator (controlled=True)")
+        steps = [int(m) for m in np.atleast_1d(steps)]
+        if not steps or steps[0] < 1 or min(steps) < 0:
+            raise ValueError(
+                f"steps = {steps!r} is not allowed: the first must be >= 1, none negative"
+            )
+        accel = np.array(accel, dtype=float)
+        if accel.shape != (self.batch, len(steps)):
+            raise ValueError(
+                f"accel has shape {accel.shape}: must be (batch, segments) = "
+                f"({self.batch}, {len(steps)})"
+            )
+        if rows is not None:
+            rows = np.unique(np.asarray(rows, dtype=np.intp))
+            if rows.size and (rows[0] < 0 or rows[-1] >= self.batch):
+                raise ValueError(
+                    f"rows = {rows.tolist()!r} is not allowed: indices must be in [0, {self.batch})"
+                )
+            if rows.size == self.batch:
+                rows = None
+        used = accel if rows is None else accel[rows]
+        if not np.isfinite(used).all():
+            raise ValueError(f"accel = {used.tolist()!r} is not allowed: must be finite")
+        return self.backend.advance_piecewise(self.state, self.roads, steps, accel, rows)
+
     # ------------------------------------------------------------------ rows the envs manage
     def finite_rows(self, rows=None) -> np.ndarray:
         """Which crossings have a finite numerical state (state, predictor, forces, outputs).

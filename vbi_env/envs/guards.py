@@ -97,6 +97,28 @@ class NumericalGuard:
                 rows = rows[~np.isin(rows, bad)]
         return None, rows
 
+    def advance_piecewise(self, steps, accel, rows, failed: np.ndarray, errors: dict[int, str]):
+        """Advance like :meth:`advance`, by segments of piecewise-constant acceleration.
+
+        ``steps`` (n_seg,), ``accel`` (B, n_seg): ``Simulator.advance_piecewise``. A crossing
+        that blows up in any segment is marked failed and left where the call started.
+        """
+        sim = self.sim
+        whole = rows is None
+        if whole:
+            rows = np.arange(sim.batch)
+        while rows.size:
+            try:
+                return sim.advance_piecewise(steps, accel, rows=None if whole else rows), rows
+            except NonFiniteStateError as err:
+                whole = False
+                bad = err.crossings if err.crossings.size else rows
+                for i in bad:
+                    errors[int(i)] = f"{type(err).__name__}: {err}"
+                failed[bad] = True
+                rows = rows[~np.isin(rows, bad)]
+        return None, rows
+
     def fail_doomed(self, doomed: np.ndarray, failed: np.ndarray, errors: dict[int, str]):
         """Mark the ``doomed`` rows that took part in the step as failed, with their reason."""
         if not doomed.any():  # the usual step: nothing to look up

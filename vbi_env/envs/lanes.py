@@ -56,18 +56,27 @@ class PayloadLanes:
         )
         #: (B,) index of each row's lane (payload level)
         self.lane = np.zeros(self.batch, dtype=np.intp)
+        #: the lane every row lives in, or None while the rows are spread over several: the
+        #: usual case of a single env, read without grouping
+        self._only: int | None = 0
         self._started = False
 
     # ------------------------------------------------------------------ rows of the lanes
     def groups(self, rows: np.ndarray | None = None) -> Iterator[tuple[int, Simulator, np.ndarray]]:
         """Yield (lane, simulator, rows living in it) for the lanes holding some of ``rows``."""
         rows = np.arange(self.batch) if rows is None else np.asarray(rows, dtype=np.intp)
+        if self._only is not None:
+            if rows.size:
+                yield self._only, self.sims[self._only], rows
+            return
         lanes = self.lane[rows]
         for k in np.unique(lanes):
             yield int(k), self.sims[int(k)], rows[lanes == k]
 
     def gather(self, read) -> np.ndarray:
         """Return ``read(simulator)`` (an array with leading axis B) with row i from its lane."""
+        if self._only is not None:
+            return np.array(read(self.sims[self._only]), copy=True)
         first = int(self.lane[0])
         out = np.array(read(self.sims[first]), copy=True)
         for k, sim, rows in self.groups():
@@ -98,12 +107,18 @@ class PayloadLanes:
                 sim.reset(list(profiles), x0, speeds)
             self._started = True
             self.lane[:] = lanes
+            self._note_lanes()
             return
         self.lane[rows] = lanes
+        self._note_lanes()
         position = {int(r): j for j, r in enumerate(rows)}
         for _, sim, sub in self.groups(rows):
             take = [position[int(r)] for r in sub]
             sim.reset([profiles[j] for j in take], x0, speeds[take], index=sub)
+
+    def _note_lanes(self) -> None:
+        first = int(self.lane[0])
+        self._only = first if bool((self.lane == first).all()) else None
 
     # ------------------------------------------------------------------ what the guard reads
     @property

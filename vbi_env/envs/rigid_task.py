@@ -32,7 +32,8 @@ import numpy as np
 from vbi_env.config import RoadConfig, config_to_dict
 from vbi_env.config.payload import vehicle_with_payload
 from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
-from vbi_env.core.kinematics import constant_acceleration
+from vbi_env.core.actuator import ActuatorState
+from vbi_env.core.kinematics import constant_acceleration, stop_time
 from vbi_env.core.plan import check_monitors
 from vbi_env.envs.actions import ActionMap
 from vbi_env.envs.config_v1 import ROAD_CLASSES, _RigidControlConfig
@@ -279,18 +280,18 @@ class RigidControlTask(TaskFaces):
         failed = np.zeros(B, dtype=bool)
         errors: dict[int, str] = {}
         rec = StepRecord.start(B, self.model.n_axles, self.acceleration)
-        h = self.sub_steps * self.dt
-        for _ in range(self.n_sub):
-            x, v, k = lanes.x, lanes.speed, lanes.step
-            live = ~still & ~failed & (k < self.end_step)
-            if not live.any():
-                break
-            a = self._actuate(live, v, h)
-            m_row = self._schedule(x, v, k, a, live)
-            self._advance(m_row, a, failed, errors, rec)
+        # the sub-intervals' actuation and kinematics first (the actuator reads the speed only,
+        # which follows from the held accelerations), then every sub-interval of the decision
+        # in one piecewise advance per lane: the compiled kernel runs them in one call
+        intervals = self._plan_sub_intervals(still, lanes.x, lanes.speed, k0)
+        if intervals:
+            steps = np.stack([m_row for _, _, _, _, _, m_row in intervals], axis=1)
+            accel = np.stack([a for _, _, _, _, a, _ in intervals], axis=1)
+            self._advance(steps, accel, failed, errors, rec)
+        for x, x1, v, v1, a, m_row in intervals:
             moved = (m_row > 0) & ~failed
             rec.add(moved, a)
-            self.observe_sub_interval(rec, moved, x, lanes.x, v, lanes.speed, a, m_row * self.dt)
+            self.observe_sub_interval(rec, moved, x, x1, v, v1, a, m_row * self.dt)
         guard.fail_doomed(doomed, failed, errors)
         moved_rows = np.flatnonzero(~still & ~failed)
         self._draw_noise(moved_rows)
@@ -318,11 +319,13 @@ class RigidControlTask(TaskFaces):
         a = np.zeros(self.batch)
         for k, _, rows in self.lanes.groups(np.flatnonzero(live)):
             act = self.actuators[k]
-            state = act.initial_state(v[rows])
-            state.command = self.command[rows].copy()
-            state.drive_force = self.drive_force[rows].copy()
-            state.brake_force = self.brake_force[rows].copy()
-            state.acceleration = self.acceleration[rows].copy()
+            state = ActuatorState(
+                command=self.command[rows],
+                drive_force=self.drive_force[rows],
+                brake_force=self.brake_force[rows],
+                speed=v[rows],
+                acceleration=self.acceleration[rows],
+            )
             new = act.step(state, self.requested[rows], h)
             # the speed stays within [min_speed, max_speed] (every episode ends)
             acc = np.clip(
@@ -355,17 +358,49 @@ class RigidControlTask(TaskFaces):
         m_row[~live] = 0
         return m_row
 
-    def _advance(self, m_row, accel, failed, errors, rec: StepRecord) -> None:
-        """Advance each row by m_row steps in its lane, one call per lane and step count."""
-        for k, _, rows in self.lanes.groups(np.flatnonzero(m_row > 0)):
-            for n in np.unique(m_row[rows]):
-                sub = rows[m_row[rows] == n]
+    def _plan_sub_intervals(self, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
+        """Actuate and schedule the decision's sub-intervals before anything advances.
+
+        Per sub-interval (x0, x1, v0, v1, a, m_row), (B,) each: the front axle's position (m)
+        and speed (m/s) at its start and end, the held acceleration (m/s^2) and the integrator
+        steps of each row; the ends are what the simulator's kinematics gives after m_row
+        steps. Stops at the first sub-interval in which no row is live.
+        """
+        h = self.sub_steps * self.dt
+        out = []
+        for _ in range(self.n_sub):
+            live = ~still & (k < self.end_step)
+            if not live.any():
+                break
+            a = self._actuate(live, v, h)
+            m_row = self._schedule(x, v, k, a, live)
+            x1, v1 = x.copy(), v.copy()
+            go = np.flatnonzero(m_row > 0)
+            if go.size:
+                tau = m_row[go] * self.dt
+                xe, ve, _ = constant_acceleration(x[go], v[go], a[go], tau, stop_time(v[go], a[go]))
+                x1[go], v1[go] = xe, ve
+            out.append((x, x1, v, v1, a, m_row))
+            x, v, k = x1, v1, k + m_row
+        return out
+
+    def _advance(self, steps, accel, failed, errors, rec: StepRecord) -> None:
+        """Advance each row by its sub-intervals' steps (B, n_sub) in its lane.
+
+        One piecewise call per lane and pattern of steps (rows whose episode ends early have
+        their own).
+        """
+        pattern = np.where(np.cumsum(steps == 0, axis=1) > 0, 0, steps)  # after a 0, nothing
+        for k, _, rows in self.lanes.groups(np.flatnonzero(pattern[:, 0] > 0)):
+            patterns, which = np.unique(pattern[rows], axis=0, return_inverse=True)
+            for p, seg_steps in enumerate(patterns):
+                sub = rows[which.reshape(-1) == p]
                 sub = sub[~failed[sub]]
                 if not sub.size:
                     continue
                 whole = sub.size == self.batch
-                resp, done = self._lane_guards[k].advance(
-                    int(n), accel, None if whole else sub, failed, errors
+                resp, done = self._lane_guards[k].advance_piecewise(
+                    seg_steps, accel, None if whole else sub, failed, errors
                 )
                 if resp is not None:
                     rec.body_acceleration[done] = np.maximum(
