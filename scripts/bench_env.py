@@ -9,10 +9,14 @@ Measures (random actions, episodes reset as they end):
 - CartPole-v1, one env, and its numpy vector env with ``--num-envs`` envs;
 - one ``vbi/SpeedControl-v0`` env with ``decision_interval`` = 0.05 s (50 integrator steps of
   1 ms per env step);
-- the native ``vbi/SpeedControl-v0`` vector env with ``--num-envs`` (64) envs, same settings.
+- the native ``vbi/SpeedControl-v0`` vector env with ``--num-envs`` (64) envs, same settings;
+- ``vbi/SpeedControl-v1`` and ``vbi/Braking-v1`` (their defaults: a 0.1 s decision interval of
+  five 20 ms actuator sub-intervals, rigid-body trucks with payload levels), single and vector,
+  beside ``vbi/SpeedControl-v0`` at the same 0.1 s interval (``--no-v1`` leaves them out).
 
 Targets (issue #3, a 2-core machine): >= 2 000 steps/s single, >= 100 000 env-steps/s for 64
-envs. ``--profile`` prints the functions that dominate the vector env's time.
+envs; for the v1 ids >= 2 000 single and >= 50 000 for 64 envs. ``--profile`` prints the
+functions that dominate the vector env's time.
 """
 
 from __future__ import annotations
@@ -105,6 +109,7 @@ def main(argv=None) -> int:
         "--backend", default=None, help="solver backend of the core (auto, numpy, numba)"
     )
     parser.add_argument("--profile", action="store_true", help="profile the vector env")
+    parser.add_argument("--no-v1", action="store_true", help="leave the v1 ids out")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args(argv)
     n_envs, interval, seconds = args.num_envs, args.decision_interval, args.seconds
@@ -130,6 +135,23 @@ def main(argv=None) -> int:
         **config,
     )
     results[f"{name} vector x{n_envs}"] = bench_vector(venv, seconds)
+
+    if not args.no_v1:
+        for env_id, cfg in (
+            (SPEED_CONTROL_ID, {"decision_interval": 0.1}),
+            ("vbi/SpeedControl-v1", {}),
+            ("vbi/Braking-v1", {}),
+        ):
+            label = env_id.removeprefix("vbi/") + (" @ 0.1 s" if cfg else "")
+            if args.backend is not None:
+                cfg = {**cfg, "backend": args.backend}
+            results[f"{label} single"] = bench_single(gym.make(env_id, **cfg).unwrapped, seconds)
+            results[f"{label} vector x{n_envs}"] = bench_vector(
+                gym.make_vec(
+                    env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **cfg
+                ),
+                seconds,
+            )
 
     sc_single = results[f"{name} single"]
     sc_vec = results[f"{name} vector x{n_envs}"]

@@ -19,8 +19,10 @@ from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
+import numpy as np
+
 from vbi_env import presets
-from vbi_env.core import kernels
+from vbi_env.core import actuation, kernels
 from vbi_env.core.simulate import simulate
 from vbi_env.core.vehicle import build_vehicle
 
@@ -113,6 +115,21 @@ def _compile(variant: KernelVariant) -> float:
     return time.perf_counter() - start
 
 
+def _compile_planner() -> float:
+    """Run the v1 envs' compiled sub-interval planner once (:mod:`vbi_env.core.actuation`)."""
+    start = time.perf_counter()
+    one, zero = np.ones(1), np.zeros(1)
+    never = np.array([1 << 40], dtype=np.int64)
+    actuation.plan_sub_intervals(
+        1, 2, 1e-3, np.ones(1, dtype=bool), zero.copy(), one.copy(), np.zeros(1, np.int64),
+        never.copy(), never.copy(), 10.0, 1, int(never[0]), 0.5, 30.0, zero, zero.copy(),
+        zero.copy(), zero.copy(), zero.copy(), 1e4 * one, zero, zero, zero, 0.1 * one,
+        0.1 * one, 5.0 * one, np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 2)),
+        np.zeros((1, 2)),
+    )  # fmt: skip
+    return time.perf_counter() - start
+
+
 def warm_up(
     vehicles: Iterable[str] | None = None, jobs: int = 1, lanes: Iterable[int] | None = None
 ) -> list[tuple[KernelVariant, float]]:
@@ -146,6 +163,7 @@ def warm_up(
     if not kernels.AVAILABLE:
         log.info("numba is not installed: nothing to compile")
         return []
+    log.info("sub-interval planner ready in %.1f s", _compile_planner())
     if jobs > 1 and len(variants) > 1:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(min(int(jobs), len(variants)), mp_context=context) as pool:

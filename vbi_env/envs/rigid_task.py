@@ -31,7 +31,7 @@ import numpy as np
 
 from vbi_env.config import RoadConfig, config_to_dict
 from vbi_env.config.payload import vehicle_with_payload
-from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
+from vbi_env.core import GRAVITY, RoadModel, actuation, build_model, plan_crossing
 from vbi_env.core.actuator import ActuatorState
 from vbi_env.core.kinematics import constant_acceleration, stop_time
 from vbi_env.core.plan import check_monitors
@@ -135,6 +135,22 @@ class RigidControlTask(TaskFaces):
         self._obs_inv_scale = 1.0 / np.asarray(self.observation_layout.scale)
         self.action_map: ActionMap = ActionMap.of_config("actuator", c)
         self.actuators = [model.vehicle.actuator() for model in self.models]
+        h = self.sub_steps * self.dt
+        #: per payload level: the actuator's constants, as the compiled planner reads them
+        self._actuator_constants = np.array(
+            [
+                (
+                    act.mass,
+                    act.rolling_force(),
+                    0.5 * act.air_density * act.drag_area,
+                    act.grade_force(),
+                    -np.expm1(-h / act.drive_time_constant),
+                    -np.expm1(-h / act.brake_time_constant),
+                    act.max_jerk,
+                )
+                for act in self.actuators
+            ]
+        ).T
         self.reference_time = self.travel_distance / c.reference_speed
         self._tau = np.arange(1, self.sub_steps + 1) * self.dt
         self._no_rows = np.zeros(B, dtype=bool)
@@ -366,6 +382,8 @@ class RigidControlTask(TaskFaces):
         steps of each row; the ends are what the simulator's kinematics gives after m_row
         steps. Stops at the first sub-interval in which no row is live.
         """
+        if actuation.AVAILABLE:
+            return self._plan_compiled(still, x, v, k)
         h = self.sub_steps * self.dt
         out = []
         for _ in range(self.n_sub):
@@ -383,6 +401,46 @@ class RigidControlTask(TaskFaces):
             out.append((x, x1, v, v1, a, m_row))
             x, v, k = x1, v1, k + m_row
         return out
+
+    def _plan_compiled(self, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
+        """:meth:`_plan_sub_intervals` in one compiled call (:mod:`vbi_env.core.actuation`)."""
+        B, n_sub = self.batch, self.n_sub
+        accel = np.zeros((B, n_sub))
+        steps = np.zeros((B, n_sub), dtype=np.int64)
+        xs, vs = np.zeros((B, n_sub + 1)), np.zeros((B, n_sub + 1))
+        x, v, k = x.astype(float), v.astype(float), k.astype(np.int64)
+        constants = self._actuator_constants[:, self.lanes.lane]
+        c = self.config
+        ran = actuation.plan_sub_intervals(
+            n_sub,
+            self.sub_steps,
+            self.dt,
+            ~still,
+            x,
+            v,
+            k,
+            self.end_step,
+            self.exit_step,
+            float(self.exit_position),
+            int(self.tail_steps),
+            _NEVER,
+            float(c.min_speed),
+            float(c.max_speed),
+            self.requested,
+            self.command,
+            self.drive_force,
+            self.brake_force,
+            self.acceleration,
+            *constants,
+            accel,
+            steps,
+            xs,
+            vs,
+        )
+        return [
+            (xs[:, j], xs[:, j + 1], vs[:, j], vs[:, j + 1], accel[:, j], steps[:, j])
+            for j in range(ran)
+        ]
 
     def _advance(self, steps, accel, failed, errors, rec: StepRecord) -> None:
         """Advance each row by its sub-intervals' steps (B, n_sub) in its lane.
