@@ -33,7 +33,11 @@ def snapshot(sim: Simulator) -> list[np.ndarray]:
 
 
 def accelerations(seed: int = 3) -> np.ndarray:
-    return np.random.default_rng(seed).uniform(-2.0, 1.0, (B, len(STEPS)))
+    """Random accelerations; crossing 1 stops inside its first segment and then pulls away
+    (the stop rule: the effective acceleration is 0 from the stop on)."""
+    acc = np.random.default_rng(seed).uniform(-2.0, 1.0, (B, len(STEPS)))
+    acc[1, 0] = -700.0  # 10 m/s stops after 14.3 ms, inside the 20 ms segment
+    return acc
 
 
 @pytest.mark.parametrize("backend", ["numba", "numpy"])

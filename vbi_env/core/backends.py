@@ -332,11 +332,11 @@ class KernelBackend(NumpyBackend):
             if rows is None and not self.when_shared and _same(x0, v0, a, step):
                 return None  # the numpy GEMM path takes a shared chunk: segment by segment
             x_start[seg, sel], v_start[seg, sel], acc[seg, sel] = x0, v0, a
-            tau = np.array([m - 1, m]) * dt
-            x, v, aa = constant_acceleration(
-                x0[:, None], v0[:, None], a[:, None], tau[None, :], stop_time(v0, a)[:, None]
-            )
-            x0, v0, a_end = x[:, -1], v[:, -1], aa[:, -2]
+            # CrossingStates.kinematics(..., ends=True) at tau = (m - 1) dt and m dt
+            t_stop = stop_time(v0, a)
+            before = (m - 1) * dt
+            x0, v0, _ = constant_acceleration(x0, v0, a, m * dt, t_stop)
+            a_end = np.where(before < t_stop, a, 0.0)
             step = step + m
         seg_steps = np.array(steps, dtype=np.int64)
         return self._kernel(

@@ -450,7 +450,10 @@ class RigidControlTask(TaskFaces):
         """
         pattern = np.where(np.cumsum(steps == 0, axis=1) > 0, 0, steps)  # after a 0, nothing
         for k, _, rows in self.lanes.groups(np.flatnonzero(pattern[:, 0] > 0)):
-            patterns, which = np.unique(pattern[rows], axis=0, return_inverse=True)
+            if (pattern[rows] == pattern[rows[0]]).all():  # the usual step: one pattern
+                patterns, which = pattern[rows[:1]], np.zeros(rows.size, dtype=np.intp)
+            else:
+                patterns, which = np.unique(pattern[rows], axis=0, return_inverse=True)
             for p, seg_steps in enumerate(patterns):
                 sub = rows[which.reshape(-1) == p]
                 sub = sub[~failed[sub]]
