@@ -24,12 +24,9 @@ def simulator(backend: str, vehicle: str) -> Simulator:
 
 def snapshot(sim: Simulator) -> list[np.ndarray]:
     st, run = sim.state, sim.state.running
-    return [
-        a.copy()
-        for a in (st.s, st.T, st.w_prev, st.x, st.speed, st.step, st.accel, st.monitored)
-        + (run.dynamic_deflection, run.static_deflection, run.min_contact_force)
-        + (run.max_body_acceleration,)
-    ]
+    arrays = (st.s, st.T, st.w_prev, st.x, st.speed, st.step, st.accel, st.monitored)
+    maxima = (run.dynamic_deflection, run.static_deflection, run.min_contact_force)
+    return [a.copy() for a in (*arrays, *maxima, run.max_body_acceleration)]
 
 
 def accelerations(seed: int = 3) -> np.ndarray:

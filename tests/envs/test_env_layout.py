@@ -42,8 +42,10 @@ ALLOWED: dict[str, set[str]] = {
         "rewards",
         "rewards_v1",
         "spec",
+        "sub_intervals",
         "task",
     },
+    "sub_intervals": set(),  # the actuator sub-intervals of a v1 decision, planned first
     "lanes": set(),
     "observation_v1": {"observation"},
     "rewards_v1": set(),

@@ -196,9 +196,12 @@ def assert_reproducible(
 
 # ------------------------------------------------------------------------- printed numbers
 
-#: A printed number: optional sign, digits with optional thousands separators (1 234 or
-#: 1,234 are not read as one number: a space or comma ends it), a fraction, an exponent.
-_NUMBER = re.compile(r"[-+−]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+−]?\d+)?")
+#: A printed number: optional sign, digits (1 234 or 1,234 are two numbers: a space or comma
+#: ends one), a fraction, an exponent; not inside a word (a commit or config hash, ``v1``,
+#: ``10m``), which is compared as text.
+_NUMBER = re.compile(
+    r"(?<![A-Za-z0-9_.])[-+−]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+−]?\d+)?(?![A-Za-z0-9_])"
+)
 
 
 def _parse(printed: str) -> float:

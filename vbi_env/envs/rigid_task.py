@@ -31,9 +31,7 @@ import numpy as np
 
 from vbi_env.config import RoadConfig, config_to_dict
 from vbi_env.config.payload import vehicle_with_payload
-from vbi_env.core import GRAVITY, RoadModel, actuation, build_model, plan_crossing
-from vbi_env.core.actuator import ActuatorState
-from vbi_env.core.kinematics import constant_acceleration, stop_time
+from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
 from vbi_env.core.plan import check_monitors
 from vbi_env.envs.actions import ActionMap
 from vbi_env.envs.config_v1 import ROAD_CLASSES, _RigidControlConfig
@@ -45,11 +43,11 @@ from vbi_env.envs.options import OPTION_KEYS, reset_pins
 from vbi_env.envs.rewards import impact_reference, impact_reference_weights
 from vbi_env.envs.rewards_v1 import StepRecord
 from vbi_env.envs.spec import EnvSpec, env_spec
+from vbi_env.envs.sub_intervals import NEVER as _NEVER
+from vbi_env.envs.sub_intervals import actuator_constants, plan_sub_intervals
 from vbi_env.envs.task import StepOutput, TaskFaces
 
 __all__ = ["RigidControlTask"]
-
-_NEVER = np.iinfo(np.int64).max // 4
 
 
 class RigidControlTask(TaskFaces):
@@ -135,22 +133,8 @@ class RigidControlTask(TaskFaces):
         self._obs_inv_scale = 1.0 / np.asarray(self.observation_layout.scale)
         self.action_map: ActionMap = ActionMap.of_config("actuator", c)
         self.actuators = [model.vehicle.actuator() for model in self.models]
-        h = self.sub_steps * self.dt
         #: per payload level: the actuator's constants, as the compiled planner reads them
-        self._actuator_constants = np.array(
-            [
-                (
-                    act.mass,
-                    act.rolling_force(),
-                    0.5 * act.air_density * act.drag_area,
-                    act.grade_force(),
-                    -np.expm1(-h / act.drive_time_constant),
-                    -np.expm1(-h / act.brake_time_constant),
-                    act.max_jerk,
-                )
-                for act in self.actuators
-            ]
-        ).T
+        self.actuator_constants = actuator_constants(self.actuators, self.sub_steps * self.dt)
         self.reference_time = self.travel_distance / c.reference_speed
         self._tau = np.arange(1, self.sub_steps + 1) * self.dt
         self._no_rows = np.zeros(B, dtype=bool)
@@ -299,7 +283,7 @@ class RigidControlTask(TaskFaces):
         # the sub-intervals' actuation and kinematics first (the actuator reads the speed only,
         # which follows from the held accelerations), then every sub-interval of the decision
         # in one piecewise advance per lane: the compiled kernel runs them in one call
-        intervals = self._plan_sub_intervals(still, lanes.x, lanes.speed, k0)
+        intervals = plan_sub_intervals(self, still, lanes.x, lanes.speed, k0)
         if intervals:
             steps = np.stack([m_row for _, _, _, _, _, m_row in intervals], axis=1)
             accel = np.stack([a for _, _, _, _, a, _ in intervals], axis=1)
@@ -328,119 +312,6 @@ class RigidControlTask(TaskFaces):
         for name, value in terms.items():
             info[f"reward_{name}"] = value
         return StepOutput(obs, reward, terminated, truncated, info, failed, errors)
-
-    def _actuate(self, live: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
-        """Advance the actuators of ``live`` rows by h (s); return the held accelerations (B,)."""
-        c = self.config
-        a = np.zeros(self.batch)
-        for k, _, rows in self.lanes.groups(np.flatnonzero(live)):
-            act = self.actuators[k]
-            state = ActuatorState(
-                command=self.command[rows],
-                drive_force=self.drive_force[rows],
-                brake_force=self.brake_force[rows],
-                speed=v[rows],
-                acceleration=self.acceleration[rows],
-            )
-            new = act.step(state, self.requested[rows], h)
-            # the speed stays within [min_speed, max_speed] (every episode ends)
-            acc = np.clip(
-                new.acceleration, (c.min_speed - v[rows]) / h, (c.max_speed - v[rows]) / h
-            )
-            self.command[rows] = new.command
-            self.drive_force[rows] = new.drive_force
-            self.brake_force[rows] = new.brake_force
-            self.acceleration[rows] = acc
-            a[rows] = acc
-        return a
-
-    def _schedule(self, x0, v0, k0, accel, live) -> np.ndarray:
-        """Integrator steps (B,) of this sub-interval; finds the exit step where it falls in it."""
-        m = self.sub_steps
-        span = m * self.dt
-        reach = x0 + np.maximum(v0, v0 + accel * span) * span
-        unknown = (self.exit_step == _NEVER) & live & (reach >= self.exit_position - 1e-6)
-        if unknown.any():
-            rows = np.flatnonzero(unknown)
-            a = accel[rows]
-            x, _, _ = constant_acceleration(x0[rows, None], v0[rows, None], a[:, None], self._tau)
-            hit = x >= self.exit_position
-            found = hit.any(axis=1)
-            if found.any():
-                r = rows[found]
-                self.exit_step[r] = k0[r] + np.argmax(hit[found], axis=1) + 1
-                self.end_step[r] = self.exit_step[r] + self.tail_steps
-        m_row = np.minimum(np.maximum(self.end_step - k0, 0), m)
-        m_row[~live] = 0
-        return m_row
-
-    def _plan_sub_intervals(self, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
-        """Actuate and schedule the decision's sub-intervals before anything advances.
-
-        Per sub-interval (x0, x1, v0, v1, a, m_row), (B,) each: the front axle's position (m)
-        and speed (m/s) at its start and end, the held acceleration (m/s^2) and the integrator
-        steps of each row; the ends are what the simulator's kinematics gives after m_row
-        steps. Stops at the first sub-interval in which no row is live.
-        """
-        if actuation.AVAILABLE:
-            return self._plan_compiled(still, x, v, k)
-        h = self.sub_steps * self.dt
-        out = []
-        for _ in range(self.n_sub):
-            live = ~still & (k < self.end_step)
-            if not live.any():
-                break
-            a = self._actuate(live, v, h)
-            m_row = self._schedule(x, v, k, a, live)
-            x1, v1 = x.copy(), v.copy()
-            go = np.flatnonzero(m_row > 0)
-            if go.size:
-                tau = m_row[go] * self.dt
-                xe, ve, _ = constant_acceleration(x[go], v[go], a[go], tau, stop_time(v[go], a[go]))
-                x1[go], v1[go] = xe, ve
-            out.append((x, x1, v, v1, a, m_row))
-            x, v, k = x1, v1, k + m_row
-        return out
-
-    def _plan_compiled(self, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
-        """:meth:`_plan_sub_intervals` in one compiled call (:mod:`vbi_env.core.actuation`)."""
-        B, n_sub = self.batch, self.n_sub
-        accel = np.zeros((B, n_sub))
-        steps = np.zeros((B, n_sub), dtype=np.int64)
-        xs, vs = np.zeros((B, n_sub + 1)), np.zeros((B, n_sub + 1))
-        x, v, k = x.astype(float), v.astype(float), k.astype(np.int64)
-        constants = self._actuator_constants[:, self.lanes.lane]
-        c = self.config
-        ran = actuation.plan_sub_intervals(
-            n_sub,
-            self.sub_steps,
-            self.dt,
-            ~still,
-            x,
-            v,
-            k,
-            self.end_step,
-            self.exit_step,
-            float(self.exit_position),
-            int(self.tail_steps),
-            _NEVER,
-            float(c.min_speed),
-            float(c.max_speed),
-            self.requested,
-            self.command,
-            self.drive_force,
-            self.brake_force,
-            self.acceleration,
-            *constants,
-            accel,
-            steps,
-            xs,
-            vs,
-        )
-        return [
-            (xs[:, j], xs[:, j + 1], vs[:, j], vs[:, j + 1], accel[:, j], steps[:, j])
-            for j in range(ran)
-        ]
 
     def _advance(self, steps, accel, failed, errors, rec: StepRecord) -> None:
         """Advance each row by its sub-intervals' steps (B, n_sub) in its lane.
@@ -543,7 +414,7 @@ class RigidControlTask(TaskFaces):
         return np.where(np.isnan(daf), 1.0, daf)
 
     def info(self) -> dict[str, np.ndarray]:
-        """Return the ``info`` entries as fresh arrays, leading axis B."""
+        """Return the ``info`` entries (all numeric) as fresh arrays, leading axis B."""
         lanes = self.lanes
         daf = self.running_daf()
         mass = np.array([mm.vehicle.total_mass for mm in self.models])[lanes.lane]
@@ -567,7 +438,7 @@ class RigidControlTask(TaskFaces):
             "brake_force": self.brake_force.copy(),
             "payload": self.payload.copy(),
             "vehicle_mass": mass,
-            "road_class": self.road_class.copy(),
+            "road_class_index": np.array([ROAD_CLASSES.index(c) for c in self.road_class]),
         }
         self.extra_info(out)
         return out
