@@ -2,8 +2,9 @@
 
 A bad value raises :class:`ConfigError` (a ``ValueError``) in one wording,
 ``<key> = <value> is not allowed: <what is allowed>``, and an unknown key names the nearest
-valid one. This module is the bottom layer: it imports nothing of the package, so the presets,
-the config declarations (:mod:`vbi_env.config`) and every layer above can use it.
+valid one (:class:`UnknownKeyError`, also a ``TypeError``). This module is the bottom layer: it
+imports nothing of the package, so the presets, the config declarations (:mod:`vbi_env.config`)
+and every layer above can use it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 __all__ = [
     "ConfigError",
+    "UnknownKeyError",
     "check_choice",
     "check_flag",
     "check_int",
@@ -32,6 +34,21 @@ __all__ = [
 
 class ConfigError(ValueError):
     """Invalid configuration: the message names the field, the value and what is allowed."""
+
+
+class UnknownKeyError(ConfigError, TypeError):
+    """An unknown config key: a :class:`ConfigError` that is also a ``TypeError``.
+
+    A key of an env id is a keyword of ``gymnasium.make``, so an unknown one is refused as
+    Python refuses an unknown keyword argument: the message ends with
+    ``(unexpected keyword argument '<key>')``. Clients that pass optional keywords and drop
+    them on that ``TypeError`` (torchrl's ``GymEnv`` passes ``frameskip``) then work unchanged;
+    ``except ConfigError`` / ``except ValueError`` still catch it.
+
+    ``gymnasium.make`` re-raises a ``TypeError`` of the env's constructor as
+    ``type(err)(message + " was raised from the environment creator ...")``, so this class
+    takes the message as its only argument.
+    """
 
 
 def fail(path: str, value: Any, allowed: str) -> None:
@@ -60,6 +77,14 @@ def check_keys(data: Mapping[str, Any], allowed: Iterable[str], path: str) -> No
         The valid keys.
     path : str
         Name of the table, for the message.
+
+    Raises
+    ------
+    ConfigError
+        If ``data`` is not a mapping.
+    UnknownKeyError
+        If a key is not in ``allowed`` (a ``ConfigError`` and a ``TypeError``, whose message
+        says ``unexpected keyword argument '<key>'``).
     """
     if not isinstance(data, Mapping):
         fail(path, data, "expected a mapping (dict) of settings")
@@ -68,8 +93,9 @@ def check_keys(data: Mapping[str, Any], allowed: Iterable[str], path: str) -> No
         if key not in allowed:
             near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.5)
             hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(
-                f"unknown key {key!r} in {path}{hint} Valid keys: {', '.join(sorted(allowed))}"
+            raise UnknownKeyError(
+                f"unknown key {key!r} in {path}{hint} Valid keys: {', '.join(sorted(allowed))} "
+                f"(unexpected keyword argument {str(key)!r})"
             )
 
 

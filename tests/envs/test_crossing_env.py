@@ -180,5 +180,5 @@ def test_numerical_failure_in_same_step_mode_goes_to_final_info(monkeypatch):
     assert info["_final_info"].tolist() == [True, False]
     assert info["final_info"]["_numerical_error"].tolist() == [True, False]
     assert "NonFiniteStateError" in info["final_info"]["numerical_error"][0]
-    assert not info["_numerical_error"].any()  # the returned info is the new episode's
+    assert "numerical_error" not in info  # the returned info is the new episode's (healthy)
     assert obs[0][-2] == pytest.approx(-5.0 / 22.35) and info["time"][0] == 0.0

@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 import vbi_env  # noqa: F401  (registers the ids)
+from vbi_env.envs.config_v1 import ROAD_CLASSES
 from vbi_env.envs.spec import CONTROL_IDS, ENV_IDS, ENV_SPECS, V1_IDS
 from vbi_env.envs.vector import VBIVectorEnv
 
@@ -194,16 +195,19 @@ def test_reset_options_pin_the_draws_and_keep_the_rest(env_id):
     env = gym.make(env_id, **FAST_V1)
     _, free = env.reset(seed=4)
     _, pinned = env.reset(seed=4, options={"road": "C", "payload": 1.0, "initial_speed": 12.0})
-    assert pinned["road_class"] == "C" and pinned["payload"] == 1.0
+    # the road class is a numeric info entry: its index in ROAD_CLASSES (RL clients need numbers)
+    assert ROAD_CLASSES[pinned["road_class_index"]] == "C" and pinned["payload"] == 1.0
+    assert "road_class" not in pinned and isinstance(pinned["road_class_index"], int)
     assert pinned["speed"] == 12.0
     _, only_speed = env.reset(seed=4, options={"initial_speed": 12.0})
-    assert only_speed["road_class"] == free["road_class"]
+    assert only_speed["road_class_index"] == free["road_class_index"]
     assert only_speed["payload"] == free["payload"]
     # the vector env: one value for all, or one per sub-env
     venv = make_vec(env_id, 2, **FAST_V1)
     _, info = venv.reset(seed=0, options={"payload": [0.0, 1.0], "road": "B"})
     assert info["payload"].tolist() == [0.0, 1.0]
-    assert info["road_class"].tolist() == ["B", "B"]
+    assert info["road_class_index"].tolist() == [ROAD_CLASSES.index("B")] * 2
+    assert info["road_class_index"].dtype == np.int64
     assert info["vehicle_mass"][1] - info["vehicle_mass"][0] == pytest.approx(13000.0)
 
 

@@ -136,7 +136,7 @@ def test_sensor_noise_is_drawn_from_the_episode_generator():
     on, ino = noisy.reset(seed=8)
     oa, _ = again.reset(seed=8)
     np.testing.assert_array_equal(on, oa)
-    assert ic["speed"] == ino["speed"] and ic["road_class"] == ino["road_class"]
+    assert ic["speed"] == ino["speed"] and ic["road_class_index"] == ino["road_class_index"]
     diffs.append(on - oc)
     for _ in range(10):
         u = np.array([0.5], np.float32)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.vector import VectorEnv
 
 from vbi_env.envs.config import BrakingConfig
 from vbi_env.envs.rewards import speed_at_position
@@ -82,7 +84,7 @@ class BrakingTask(ControlTask):
         out["target_speed_excess"] = excess
 
 
-class BrakingEnv(VBIEnv):
+class BrakingEnv(VBIEnv, gym.Env):
     """Brake a fast truck to a target speed by a point on the bridge.
 
     Every key's default, unit and range: the generated tables of ``docs/envs.md``. The numbers
@@ -130,7 +132,7 @@ class BrakingEnv(VBIEnv):
     task_class = BrakingTask
 
 
-class BrakingVectorEnv(VBIVectorEnv):
+class BrakingVectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/Braking-v0``."""
 
     task_class = BrakingTask

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.vector import VectorEnv
 
 from vbi_env.envs.config_v1 import BrakingV1Config
 from vbi_env.envs.rewards import speed_at_position
@@ -80,7 +82,7 @@ class BrakingV1Task(RigidControlTask):
         return state
 
 
-class BrakingV1Env(VBIEnv):
+class BrakingV1Env(VBIEnv, gym.Env):
     """Brake a fast rigid-body truck to a target speed by a point on the bridge.
 
     Every key's default, unit and range: the generated tables of ``docs/envs.md``; the model:
@@ -115,7 +117,7 @@ class BrakingV1Env(VBIEnv):
     task_class = BrakingV1Task
 
 
-class BrakingV1VectorEnv(VBIVectorEnv):
+class BrakingV1VectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/Braking-v1``."""
 
     task_class = BrakingV1Task

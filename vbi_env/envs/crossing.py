@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
+from gymnasium.vector import VectorEnv
+
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.task import BatchedTask
@@ -20,7 +23,7 @@ class CrossingTask(BatchedTask):
     config_class = CrossingConfig
 
 
-class CrossingEnv(VBIEnv):
+class CrossingEnv(VBIEnv, gym.Env):
     """A truck crossing the bridge at constant speed: Monte Carlo impact-factor rollouts.
 
     Each episode draws a road profile from the env's seeded generator (exactly the profile
@@ -67,7 +70,7 @@ class CrossingEnv(VBIEnv):
     task_class = CrossingTask
 
 
-class CrossingVectorEnv(VBIVectorEnv):
+class CrossingVectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/Crossing-v0`` (fixed-speed crossings, lock-step batch)."""
 
     task_class = CrossingTask

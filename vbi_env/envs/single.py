@@ -35,6 +35,10 @@ def scalar_info(info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
 class VBIEnv(TaskViews, gym.Env):
     """Base of the single environments: one episode on a batch-1 :class:`BatchedTask`.
 
+    Each id's class names ``gymnasium.Env`` among its direct bases too (``class
+    CrossingEnv(VBIEnv, gym.Env)``): skrl's ``wrap_env`` tells the kind of env from the direct
+    bases of its class only.
+
     Parameters
     ----------
     render_mode : str or None

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import gymnasium as gym
+from gymnasium.vector import VectorEnv
+
 from vbi_env.envs.config import SpeedControlConfig
 from vbi_env.envs.rewards import speed_excess_integral
 from vbi_env.envs.single import VBIEnv
@@ -41,7 +44,7 @@ class SpeedControlTask(ControlTask):
         }
 
 
-class SpeedControlEnv(VBIEnv):
+class SpeedControlEnv(VBIEnv, gym.Env):
     """Drive the truck over the bridge quickly, gently on the bridge and within the limit.
 
     Every key's default, unit and range: the generated tables of ``docs/envs.md``. The numbers
@@ -98,7 +101,7 @@ class SpeedControlEnv(VBIEnv):
     task_class = SpeedControlTask
 
 
-class SpeedControlVectorEnv(VBIVectorEnv):
+class SpeedControlVectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/SpeedControl-v0``."""
 
     task_class = SpeedControlTask

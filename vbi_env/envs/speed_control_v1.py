@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import gymnasium as gym
+from gymnasium.vector import VectorEnv
+
 from vbi_env.envs.config_v1 import SpeedControlV1Config
 from vbi_env.envs.rewards import speed_excess_integral
 from vbi_env.envs.rigid_task import RigidControlTask
@@ -33,7 +36,7 @@ class SpeedControlV1Task(RigidControlTask):
         }
 
 
-class SpeedControlV1Env(VBIEnv):
+class SpeedControlV1Env(VBIEnv, gym.Env):
     """Drive a rigid-body truck over the bridge quickly, gently for bridge and load.
 
     Every key's default, unit and range: the generated tables of ``docs/envs.md``; the model:
@@ -86,7 +89,7 @@ class SpeedControlV1Env(VBIEnv):
     task_class = SpeedControlV1Task
 
 
-class SpeedControlV1VectorEnv(VBIVectorEnv):
+class SpeedControlV1VectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/SpeedControl-v1``."""
 
     task_class = SpeedControlV1Task

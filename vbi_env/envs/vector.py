@@ -52,6 +52,10 @@ class VBIVectorEnv(TaskViews, VectorEnv):
     batch cannot hold different ones); a name that does not exist is created, as Gymnasium's.
     A name that exists nowhere raises ``AttributeError`` naming it.
 
+    Each id's vector env class names ``gymnasium.vector.VectorEnv`` among its direct bases too
+    (``class CrossingVectorEnv(VBIVectorEnv, VectorEnv)``): skrl's ``wrap_env`` tells the kind
+    of env from the direct bases of its class only.
+
     Parameters
     ----------
     num_envs : int
@@ -378,6 +382,10 @@ class VBIVectorEnv(TaskViews, VectorEnv):
                 new = fresh.get("numerical_error", np.full(self.num_envs, None, dtype=object))
                 info["numerical_error"][rows] = new[rows]
                 info["_numerical_error"][rows] = task.doomed[rows]
+                if all(e is None for e in info["numerical_error"]):
+                    # the failures are all in final_info: no all-None entry (torchrl stacks
+                    # the values of an object array and needs one that is not None)
+                    del info["numerical_error"], info["_numerical_error"]
             info["final_obs"] = final_obs
             info["_final_obs"] = done.copy()
             info["final_info"] = final_info
