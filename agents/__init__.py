@@ -19,7 +19,8 @@ sets, conditions, budgets, config hash, provenance), :mod:`agents.plugin` (``mod
 :mod:`agents.rollout_v1` (batched v1 episodes), :mod:`agents.learned_v1` (trained v1 runs),
 :mod:`agents.oracle` (constant-speed references and the CMA-ES oracle), :mod:`agents.scores`
 (normalised scores, rliable CIs), :mod:`agents.plots_v1` and :mod:`agents.bench_v1` (the
-protocol, :func:`score_policy`, the command line); training: ``scripts/train_v1.py``.
+protocol, :func:`score_policy`, the command line); training: :mod:`agents.train_v1`
+(``scripts/train_v1.py``); :mod:`agents.pulsing` (does pulsing pay, ``scripts/check_pulsing.py``).
 
 Importing :mod:`agents` does not import torch, stable-baselines3, matplotlib, cma or rliable.
 """

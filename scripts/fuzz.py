@@ -1,12 +1,16 @@
 """Long fuzz run: random valid and invalid configs through ``simulate``, ``gymnasium.make`` and
-``gymnasium.make_vec`` (+ a few steps with random, also invalid, actions).
+``gymnasium.make_vec`` of every id, v0 and v1 (+ a few steps with random, also invalid,
+actions, and resets with random, also invalid, options: the v1 ids' road, payload and initial
+speed pins, one value or one per sub-env).
 
 Only two outcomes are allowed: finite results, or the validation ``ValueError`` naming the
-field. Every other outcome is a failure; they are printed and written to the summary.
+field (a refused reset option: naming the option). Every other outcome is a failure; they are
+printed and written to the summary.
 
     python scripts/fuzz.py --seed 1 --count 3000 --out results/fuzz.json
+    python scripts/fuzz.py --count 400 --targets make:vbi/SpeedControl-v1,make_vec:vbi/Braking-v1
 
-The case generator is ``tests/robustness/fuzz_support.py`` (shared with the bounded fuzz test).
+The cases and their classification are :mod:`vbi_env.fuzz` (shared with the bounded fuzz test).
 """
 
 from __future__ import annotations
@@ -14,14 +18,10 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "robustness"))
-
-import fuzz_support  # noqa: E402
+from vbi_env import fuzz
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--targets",
         default="all",
-        help="comma-separated subset of: " + ", ".join(fuzz_support.TARGETS),
+        help="comma-separated subset of: " + ", ".join(fuzz.TARGETS),
     )
     ap.add_argument("--time-limit", type=float, default=30.0, help="s per case (0: none)")
     ap.add_argument(
@@ -48,20 +48,23 @@ def main(argv: list[str] | None = None) -> int:
 
         limit = int(args.memory_limit * 2**30)
         resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
-    targets = fuzz_support.TARGETS if args.targets == "all" else tuple(args.targets.split(","))
-    fuzz_support.warm_up()
+    targets = fuzz.TARGETS if args.targets == "all" else tuple(args.targets.split(","))
+    fuzz.warm_up()
     counts: collections.Counter = collections.Counter()
     failures: list[dict] = []
     valid_rejections: collections.Counter = collections.Counter()
     t0 = time.perf_counter()
-    steps = invalid_actions = 0
+    done: collections.Counter = collections.Counter()
 
-    def on_case(case: fuzz_support.Case, outcome: fuzz_support.Outcome) -> None:
-        nonlocal steps, invalid_actions
+    def on_case(case: fuzz.Case, outcome: fuzz.Outcome) -> None:
         counts[(case.target, "valid" if case.valid else "mutated", outcome.kind)] += 1
-        steps += outcome.steps
-        invalid_actions += outcome.invalid_actions
-        done = sum(counts.values())
+        done.update(
+            steps=outcome.steps,
+            invalid_actions=outcome.invalid_actions,
+            pinned_resets=outcome.pinned_resets,
+            invalid_options=outcome.invalid_options,
+        )
+        n = sum(counts.values())
         if case.valid and outcome.kind == "rejected":
             valid_rejections[outcome.detail.split(" is not allowed")[0][:60]] += 1
         if outcome.kind == "failure":
@@ -75,12 +78,12 @@ def main(argv: list[str] | None = None) -> int:
                 }
             )
             if not args.quiet:
-                print(f"FAIL #{done} {case.target} {case.mutations}: {outcome.detail}", flush=True)
-        if not args.quiet and done % 100 == 0:
+                print(f"FAIL #{n} {case.target} {case.mutations}: {outcome.detail}", flush=True)
+        if not args.quiet and n % 100 == 0:
             el = time.perf_counter() - t0
-            print(f"{done} cases, {len(failures)} failures, {el:.0f} s", flush=True)
+            print(f"{n} cases, {len(failures)} failures, {el:.0f} s", flush=True)
 
-    fuzz_support.fuzz(
+    fuzz.fuzz(
         args.count,
         args.seed,
         targets,
@@ -99,8 +102,10 @@ def main(argv: list[str] | None = None) -> int:
         "count": args.count,
         "elapsed_s": round(elapsed, 1),
         "outcomes": dict(by_kind),
-        "env_steps": steps,
-        "invalid_actions_rejected": invalid_actions,
+        "env_steps": done["steps"],
+        "invalid_actions_rejected": done["invalid_actions"],
+        "resets_with_pins": done["pinned_resets"],
+        "invalid_options_rejected": done["invalid_options"],
         "by_target": {f"{t} / {v} / {k}": n for (t, v, k), n in sorted(counts.items())},
         "valid_cases_rejected_by_field": dict(valid_rejections.most_common()),
         "failures": failures,
@@ -108,7 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"{args.count} cases in {elapsed:.0f} s: "
         + ", ".join(f"{k} {n}" for k, n in sorted(by_kind.items()))
-        + f"; {steps} env steps, {invalid_actions} invalid actions rejected"
+        + f"; {done['steps']} env steps, {done['invalid_actions']} invalid actions rejected, "
+        + f"{done['pinned_resets']} resets with pins, "
+        + f"{done['invalid_options']} invalid options rejected"
     )
     for key, n in sorted(summary["by_target"].items()):
         print(f"  {key}: {n}")

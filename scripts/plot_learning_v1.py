@@ -3,8 +3,9 @@
     python scripts/plot_learning_v1.py                      # benchmarks/v1/models -> full/
     python scripts/plot_learning_v1.py --models DIR --out curves.png
 
-Reads every run record ``<algo>_<task>_<observation>_s<seed>.json`` that
-``scripts/train_v1.py`` wrote in ``--models`` and draws
+Reads every run record ``<algo>_<task>_<observation>_s<seed>.json`` (a name that
+:func:`agents.learned_v1.parse_run_stem` parses) that ``scripts/train_v1.py`` wrote in
+``--models`` and draws
 :func:`agents.plots_v1.plot_learning_curves_v1` (validation score against env steps: the
 median over seeds and the seed range). Prints, per (task, algorithm, observation), the seeds,
 the env-step budget, the median and range of the first and the last validation score, the
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.learned_v1 import parse_run_stem
 from agents.plots_v1 import learning_curves, plot_learning_curves_v1
 
 
@@ -31,8 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     records = [
         json.loads(path.read_text())
-        for path in sorted(args.models.glob("*_s*.json"))
-        if "learning_curve" in path.read_text()
+        for path in sorted(args.models.glob("*.json"))
+        if parse_run_stem(path.stem) is not None
     ]
     if not records:
         print(f"plot_learning_v1: error: no run records in {args.models}", file=sys.stderr)

@@ -1,13 +1,19 @@
-"""Soak test: many short episodes of every env id, memory (RSS) checked at intervals.
+"""Soak test: many short episodes of every env id, v0 and v1, memory (RSS) checked at intervals.
 
 Each single-env episode is a reset (new road profile and road table, new initial speed) and
 one step (``max_episode_time = decision_interval``); the vector variant runs ``--num-envs``
-sub-envs in ``SameStep`` autoreset mode, so every step ends and restarts all of them. A third
-phase builds and closes envs of changing configs (the model caches must stay bounded). Memory
-must stay flat: after a warm-up, the RSS may not grow by more than ``--max-growth-mb``.
+sub-envs in ``SameStep`` autoreset mode, so every step ends and restarts all of them. On the
+v1 ids the resets go through the reset options too: single-env episodes pin, in turn, nothing,
+the road class, the payload level, the initial speed and all three (one value each), every
+tenth reset first tries a bad option (which must be refused naming it), and every other vector
+step resets all sub-envs with one pin per sub-env (lists with unpinned entries); each pin must
+show in ``info``. A third phase builds and closes envs of changing configs (the model caches
+must stay bounded). Memory must stay flat: after a warm-up, the RSS may not grow by more than
+``--max-growth-mb``.
 
     python scripts/soak.py --episodes 100000 --out results/soak.json
     python scripts/soak.py --episodes 2000 --ids vbi/Braking-v0 --phases single   # quick
+    python scripts/soak.py --episodes 2000 --ids vbi/SpeedControl-v1,vbi/Braking-v1
 """
 
 from __future__ import annotations
@@ -25,10 +31,11 @@ import gymnasium as gym
 import numpy as np
 import psutil
 
-import vbi_env  # noqa: F401  (registers the ids)
-from vbi_env.envs.spec import ENV_IDS, env_spec
+from vbi_env.envs import ENV_SPECS, V1_IDS, env_spec
+from vbi_env.envs.options import OPTION_KEYS
+from vbi_env.fuzz.options import Options, check_pins, check_refusal, valid_value
 
-IDS = ENV_IDS
+IDS = tuple(ENV_SPECS)
 
 #: a 12 m span on a coarse mesh, a rough road of 32 harmonics, 20-step decisions
 SOAK_CONFIG: dict[str, Any] = {
@@ -45,6 +52,15 @@ SOAK_CONFIG: dict[str, Any] = {
     "decision_interval": 0.02,
     "max_episode_time": 0.02,
 }
+#: what the v1 single-env episodes pin, in turn (None: nothing)
+PIN_CYCLE: tuple[tuple[str, ...] | None, ...] = (None, *((k,) for k in OPTION_KEYS), OPTION_KEYS)
+#: bad options a v1 reset must refuse (the option at fault, its kind: see vbi_env.fuzz.options)
+BAD_OPTIONS: tuple[tuple[dict[str, Any], str, str], ...] = (
+    ({"road": "Z"}, "value", "road"),
+    ({"payload": -1.0}, "value", "payload"),
+    ({"initial_speed": float("nan")}, "value", "initial_speed"),
+    ({"speed": 10.0}, "unknown", "speed"),
+)
 
 
 def rss_mb() -> float:
@@ -95,13 +111,74 @@ class Tracker:
         }
 
 
+class Pins:
+    """The reset options of the v1 soak episodes: pins drawn in turn, bad options refused."""
+
+    def __init__(self, env: Any, batch: int | None):
+        self.config = env.unwrapped.config
+        self.batch = batch
+        self.rng = np.random.default_rng(1)
+        self.resets = 0
+        self.pinned = 0
+        self.refused = 0
+
+    def single(self) -> Options:
+        """The options of the next single-env reset (in the turn of :data:`PIN_CYCLE`)."""
+        keys = PIN_CYCLE[self.resets % len(PIN_CYCLE)]
+        self.resets += 1
+        if keys is None:
+            return Options(None)
+        value = {k: valid_value(self.rng, k, self.config, "python") for k in keys}
+        return Options(value, pins={k: [v] for k, v in value.items()}, what=repr(value))
+
+    def per_env(self) -> Options:
+        """Options pinning every key, one value per sub-env (every third unpinned)."""
+        n = self.batch or 1
+        per = {
+            k: [
+                None
+                if (i + self.resets) % 3 == 0
+                else valid_value(self.rng, k, self.config, "python")
+                for i in range(n)
+            ]
+            for k in OPTION_KEYS
+        }
+        self.resets += 1
+        return Options(per, pins=per, what=repr(per))
+
+    def refuse(self, env: Any) -> None:
+        """A reset with a bad option must be refused with a ValueError naming it."""
+        value, fault, key = BAD_OPTIONS[self.refused % len(BAD_OPTIONS)]
+        try:
+            env.reset(options=value)
+        except ValueError as err:
+            check_refusal(err, Options(value, fault, key))
+            self.refused += 1
+            return
+        raise AssertionError(f"options {value!r} accepted")
+
+    def check(self, info: dict[str, Any], options: Options) -> None:
+        """The pins show in ``info``."""
+        if options.pins:
+            check_pins(info, options)
+            self.pinned += 1
+
+
 def soak_single(env_id: str, episodes: int, interval: int, warmup: int) -> dict[str, Any]:
     env = gym.make(env_id, **SOAK_CONFIG)
     rng = np.random.default_rng(0)
     tr = Tracker(f"{env_id} single", warmup)
+    pins = Pins(env, None) if env_id in V1_IDS else None
     steps = 0
     for ep in range(1, episodes + 1):
-        obs, _ = env.reset(seed=ep)
+        if pins is None:
+            obs, _ = env.reset(seed=ep)
+        else:
+            if ep % 10 == 0:
+                pins.refuse(env)
+            options = pins.single()
+            obs, info = env.reset(seed=ep, options=options.value)
+            pins.check(info, options)
         done = False
         while not done:
             obs, reward, terminated, truncated, info = env.step(_action(env_id, rng))
@@ -116,6 +193,9 @@ def soak_single(env_id: str, episodes: int, interval: int, warmup: int) -> dict[
     env.close()
     out = tr.summary()
     out["steps"] = steps
+    if pins is not None:
+        out["resets_with_pins"] = pins.pinned
+        out["bad_options_refused"] = pins.refused
     return out
 
 
@@ -131,10 +211,15 @@ def soak_vector(
     )
     rng = np.random.default_rng(0)
     venv.reset(seed=0)
+    pins = Pins(venv, num_envs) if env_id in V1_IDS else None
     tr = Tracker(f"{env_id} vector x{num_envs}", warmup)
     done_eps = steps = 0
     next_sample = interval
     while done_eps < episodes:
+        if pins is not None and steps % 2 == 1:
+            options = pins.per_env()
+            _, info = venv.reset(options=options.value)
+            pins.check(info, options)
         obs, reward, terminated, truncated, info = venv.step(_action(env_id, rng, num_envs))
         steps += 1
         done_eps += int(np.sum(terminated | truncated))
@@ -148,15 +233,18 @@ def soak_vector(
     venv.close()
     out = tr.summary()
     out["steps"] = steps
+    if pins is not None:
+        out["resets_with_pins"] = pins.pinned
     return out
 
 
-def soak_make(count: int, interval: int, warmup: int) -> dict[str, Any]:
-    """Build, step and close envs of changing configs (more than the model caches hold)."""
+def soak_make(ids: tuple[str, ...], count: int, interval: int, warmup: int) -> dict[str, Any]:
+    """Build, step and close envs of ``ids`` of changing configs (more than the model caches
+    hold)."""
     tr = Tracker("make/close, changing configs", warmup)
     rng = np.random.default_rng(0)
     for i in range(1, count + 1):
-        env_id = IDS[i % 3]
+        env_id = ids[i % len(ids)]
         cfg = dict(SOAK_CONFIG)
         cfg["bridge"] = {**SOAK_CONFIG["bridge"], "spans": [10.0 + (i % 97) * 0.05]}
         env = gym.make(env_id, **cfg)
@@ -184,6 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     warmup = args.warmup or max(1, args.episodes // 10)
     phases = args.phases.split(",")
     warnings.simplefilter("ignore", UserWarning)
+    warnings.filterwarnings("ignore", ".*is out of date", DeprecationWarning)  # the v0 ids
     results: list[dict[str, Any]] = []
 
     def report(r: dict[str, Any]) -> None:
@@ -196,13 +285,15 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
 
-    for env_id in args.ids.split(","):
+    ids = tuple(args.ids.split(","))
+    for env_id in ids:
         if "single" in phases:
             report(soak_single(env_id, args.episodes, interval, warmup))
         if "vector" in phases:
             report(soak_vector(env_id, args.episodes, interval, warmup, args.num_envs))
     if "make" in phases:
-        report(soak_make(args.make_count, max(1, args.make_count // 10), args.make_count // 5))
+        make_interval = max(1, args.make_count // 10)
+        report(soak_make(ids, args.make_count, make_interval, args.make_count // 5))
     bad = [r for r in results if r["growth_after_warmup_mb"] > args.max_growth_mb]
     summary = {
         "episodes_per_id_and_phase": args.episodes,

@@ -17,11 +17,11 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("policies", "tables", "suite_v1", "plugin"),
     ("learned",),
     ("registry", "rollout_v1", "learned_v1"),
-    ("rollout", "oracle"),
+    ("rollout", "oracle", "pulsing"),
     ("metrics", "scores"),
     ("plots", "plots_v1"),
     ("bench_v1",),
-    ("evaluate", "train"),
+    ("evaluate", "train", "train_v1"),
 )
 #: the only imports allowed inside functions: optional, heavy libraries
 LAZY = ("torch", "stable_baselines3", "matplotlib", "rliable", "arch", "cma")
@@ -75,6 +75,7 @@ def test_no_module_reads_inside_an_env():
 def test_importing_the_agents_imports_no_torch_sb3_or_matplotlib():
     code = (
         "import sys, agents, agents.evaluate, agents.train, agents.plots, agents.bench_v1\n"
+        "import agents.train_v1, agents.pulsing\n"
         f"print(sorted(m for m in {LAZY!r} if m in sys.modules))"
     )
     out = subprocess.run(

@@ -11,12 +11,10 @@ bypassed, as v0's quasi-static load transfer is).
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "check_pulsing.py"
+from agents import pulsing as pulsing_check
+
 SMALL = {
     "bridge": "simply-supported",
     "approach_length": 5.0,
@@ -27,10 +25,8 @@ SEEDS = [10_000 + i for i in range(6)]
 
 @pytest.fixture(scope="module")
 def pulsing():
-    spec = importlib.util.spec_from_file_location("check_pulsing", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    yield pulsing_check
+    pulsing_check.OVERRIDES.clear()  # the module is shared with the session's other tests
 
 
 def change(module, env_id):

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import vbi_env
+from vbi_env import fuzz
 from vbi_env.config import (
     MAX_ELEMENTS,
     RANGES,
@@ -31,7 +32,7 @@ from vbi_env.config import (
 from vbi_env.core import DtWarning, RoadModel, RoadProfile
 from vbi_env.envs import task as envs_task
 from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
-from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, ENV_IDS, SPEED_CONTROL_ID
+from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, ENV_IDS, ENV_SPECS, SPEED_CONTROL_ID, V1_IDS
 
 IDS = ENV_IDS
 SEC = {"youngs_modulus": 3e10, "density": 2500.0, "area": 1.0, "second_moment": 0.5}
@@ -478,29 +479,24 @@ def test_an_ill_conditioned_mesh_is_refused_by_the_eigen_check(monkeypatch):
 
 def test_config_round_trips_through_plain_dicts():
     """config_to_dict -> coerce gives the same config (failed for coefficient damping)."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
-    import fuzz_support
-
     rng = np.random.default_rng(7)
     damped = {**BRIDGE, "damping": {"mass_coeff": 0.2, "stiffness_coeff": 1e-4}}
     cfg = BridgeConfig.coerce(damped)
     assert BridgeConfig.coerce(config_to_dict(cfg)) == cfg
     for _ in range(60):
         for coerce, make in (
-            (BridgeConfig.coerce, fuzz_support.random_bridge),
-            (VehicleConfig.coerce, fuzz_support.random_vehicle),
-            (RoadConfig.coerce, fuzz_support.random_road),
+            (BridgeConfig.coerce, fuzz.random_bridge),
+            (VehicleConfig.coerce, fuzz.random_vehicle),
+            (RoadConfig.coerce, fuzz.random_road),
         ):
             cfg = coerce(make(rng))
             assert coerce(config_to_dict(cfg)) == cfg
-        solver = SolverConfig.coerce(fuzz_support.random_solver(rng))
+        solver = SolverConfig.coerce(fuzz.random_solver(rng))
         assert SolverConfig.coerce(config_to_dict(solver)) == solver
-    for env_id, cls in ENV_CLASSES.items():
+    v1 = {i: ENV_SPECS[i].config_class for i in V1_IDS}
+    for env_id, cls in {**ENV_CLASSES, **v1}.items():
         for _ in range(10):
-            cfg = cls.from_kwargs(**fuzz_support.random_env_kwargs(rng, env_id))
+            cfg = cls.from_kwargs(**fuzz.random_env_kwargs(rng, env_id))
             assert cls.from_kwargs(**cfg.to_dict()) == cfg
 
 

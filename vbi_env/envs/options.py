@@ -41,7 +41,19 @@ OPTION_KEYS: tuple[str, ...] = ("road", "payload", "initial_speed")
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
+    """Tell whether ``value`` is a real number (not a bool) a float holds (a huge int is not)."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        return False
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
+
+
+def _one(value: Any) -> Any:
+    """Read a 0-d array as the one value it holds, as everywhere in the package."""
+    return value.item() if isinstance(value, np.ndarray) and value.ndim == 0 else value
 
 
 def reset_pins(
@@ -82,6 +94,7 @@ def reset_pins(
     classes = tuple(road_classes)
     levels = np.asarray(config.payload_levels)
     for key, value in options.items():
+        value = _one(value)
         if isinstance(value, list | tuple | np.ndarray):
             if len(value) != batch:
                 raise ValueError(
@@ -93,6 +106,7 @@ def reset_pins(
             values = [value] * len(rows)
         name = f"options[{key!r}]"
         for j, v in enumerate(values):
+            v = _one(v)
             if v is None:
                 continue
             if key == "road":

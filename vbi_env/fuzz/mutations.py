@@ -1,0 +1,167 @@
+"""Mutations of a valid configuration: the invalid half of the fuzz cases.
+
+:func:`mutate` applies one of: a bad value (:data:`BAD_VALUES`: wrong types, NaN/inf,
+negatives, zeros, huge/tiny numbers, empty and nested containers, NumPy scalars and 0-d arrays,
+objects, bytes, sets), a same-type number out of pattern (scaled by 10^±(3...12), negated,
+zeroed), a deleted key, an unknown key or a typo at any level, a whole top-level entry
+replaced. Preset names are sometimes expanded first, so that nested keys get mutated too.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import math
+from typing import Any
+
+import numpy as np
+
+from vbi_env import presets
+
+__all__ = ["BAD_VALUES", "MISSING", "mutate"]
+
+MISSING = object()  # marker: delete the key
+
+
+BAD_VALUES: tuple[Any, ...] = (
+    math.nan,
+    math.inf,
+    -math.inf,
+    -1.0,
+    0.0,
+    -0.0,
+    1e300,
+    1e-300,
+    10**400,
+    -(10**30),
+    1j,
+    True,
+    None,
+    "abc",
+    "",
+    [],
+    [1.0, 2.0, 3.0],
+    [math.nan],
+    {},
+    {"x": 1},
+    (1, "a"),
+    np.float64(math.nan),
+    np.float32(1e-3),
+    np.int64(3),
+    np.array([1.0, 2.0]),
+    np.array(5.0),
+    object(),
+    b"bytes",
+    {1, 2},
+)
+
+
+def _paths(obj: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every path (tuple of keys/indices) to a value inside nested dicts/lists."""
+    out = [prefix] if prefix else []
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += _paths(v, (*prefix, k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+def _get(obj: Any, path: tuple) -> Any:
+    for p in path:
+        obj = obj[p]
+    return obj
+
+
+def _set(obj: Any, path: tuple, value: Any) -> None:
+    parent = _get(obj, path[:-1])
+    if value is MISSING:
+        if isinstance(parent, dict):
+            del parent[path[-1]]
+        else:
+            parent.pop(path[-1])
+    else:
+        parent[path[-1]] = value
+
+
+def _typo(rng: np.random.Generator, key: str) -> str:
+    if len(key) < 3:
+        return key + "x"
+    i = int(rng.integers(len(key) - 1))
+    op = rng.integers(3)
+    if op == 0:  # drop a character
+        return key[:i] + key[i + 1 :]
+    if op == 1:  # swap two
+        return key[:i] + key[i + 1] + key[i] + key[i + 2 :]
+    return key[:i] + "_" + key[i:]
+
+
+def _numeric_neighbour(rng: np.random.Generator, value: Any) -> Any:
+    """Draw a same-type but out-of-pattern number: scaled by a large factor, negated or zeroed."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return BAD_VALUES[int(rng.integers(len(BAD_VALUES)))]
+    op = rng.integers(5)
+    if op == 0:
+        return -value
+    if op == 1:
+        return value * 10.0 ** int(rng.integers(3, 12))
+    if op == 2:
+        return value * 10.0 ** -int(rng.integers(3, 12))
+    if op == 3:
+        return type(value)(0)
+    return value + 1e-3
+
+
+def mutate(rng: np.random.Generator, kwargs: dict[str, Any]) -> tuple[dict[str, Any], str]:
+    """One random mutation of ``kwargs`` (in a deep copy); returns it and a description."""
+    kw = copy.deepcopy(kwargs)
+    # expand preset names into their dicts sometimes, so nested keys get mutated too
+    for key in ("bridge", "vehicle"):
+        if isinstance(kw.get(key), str) and rng.random() < 0.5:
+            loader = presets.bridge_preset if key == "bridge" else presets.vehicle_preset
+            with contextlib.suppress(ValueError):
+                kw[key] = loader(kw[key])
+    paths = _paths(kw)
+    op = rng.choice(
+        ["bad", "neighbour", "delete", "unknown", "typo", "whole"],
+        p=[0.35, 0.25, 0.1, 0.1, 0.1, 0.1],
+    )
+    path = paths[int(rng.integers(len(paths)))]
+    name = ".".join(str(p) for p in path)
+    if op == "bad":
+        value = BAD_VALUES[int(rng.integers(len(BAD_VALUES)))]
+        _set(kw, path, value)
+        return kw, f"{name} <- {value!r}"
+    if op == "neighbour":
+        value = _numeric_neighbour(rng, _get(kw, path))
+        _set(kw, path, value)
+        return kw, f"{name} <- {value!r}"
+    if op == "delete":
+        _set(kw, path, MISSING)
+        return kw, f"del {name}"
+    if op in ("unknown", "typo"):
+        parent_path = path[:-1]
+        parent = _get(kw, parent_path) if parent_path else kw
+        if not isinstance(parent, dict):
+            parent, parent_path = kw, ()
+        keys = list(parent)
+        if op == "typo" and keys:
+            k = keys[int(rng.integers(len(keys)))]
+            new = _typo(rng, str(k))
+            if new in parent:
+                new += "_"
+            parent[new] = parent.pop(k)
+        else:
+            new = str(rng.choice(["foo", "speeds", "Speed", "dt_", "mass", "x", "eta"]))
+            if new in parent:
+                new += "_"
+            parent[new] = 1.0
+        where = ".".join(str(p) for p in parent_path) or "<top>"
+        return kw, f"{op} key {new!r} in {where}"
+    # replace a whole top-level entry by a wrong thing
+    top = list(kw)[int(rng.integers(len(kw)))]
+    wrong: list[Any] = [5, "nope", [1, 2], {"a": 1}, None, math.nan]
+    value = wrong[int(rng.integers(len(wrong)))]
+    kw[top] = value
+    return kw, f"{top} <- {value!r}"
