@@ -15,7 +15,7 @@ STUDY = Path(__file__).resolve().parents[2] / "vbi_env" / "study"
 
 #: What each module of vbi_env.study may import from its own package (a DAG, top to bottom).
 ALLOWED: dict[str, set[str]] = {
-    "cli": {"config", "runner", "values"},
+    "cli": {"config", "runner", "values", "driveby_config", "driveby_runner", "driveby_store"},
     "runner": {
         "chunks",
         "config",
@@ -45,6 +45,20 @@ ALLOWED: dict[str, set[str]] = {
     "sections": set(),
     "codes": set(),
     "confidence": set(),
+    # the drive-by data set (docs/study.md, "Drive-by data set")
+    "driveby_runner": {
+        "distributed",
+        "driveby_analysis",
+        "driveby_chunks",
+        "driveby_config",
+        "driveby_figure",
+        "driveby_store",
+    },
+    "driveby_store": {"driveby_chunks", "driveby_config", "store"},
+    "driveby_figure": set(),
+    "driveby_chunks": {"driveby_config", "values"},
+    "driveby_config": {"presets", "values"},
+    "driveby_analysis": set(),
 }
 
 

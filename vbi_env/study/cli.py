@@ -4,21 +4,27 @@
     vbi-study --preset paper-table3 --convention all --out results/table3
     vbi-study --config examples/paper_table3.toml --speed 10 --speed 36kmh --out results/v
     vbi-study --out results/table3 --resume          # continue (config from study.json)
+    vbi-study --preset driveby --quick --out results/driveby   # a drive-by data set
 
 Settings apply in this order: the preset (default ``paper-table3``), the ``--config`` file,
-``--quick``, then the other flags. Exit status: 0 on success, 2 on bad input (unknown preset,
-convention or config key, non-positive counts or speeds, an ``--out`` that holds another
-study), 130 when interrupted (finished crossings are kept; rerun with ``--resume``).
+``--quick``, then the other flags. A drive-by preset (``driveby``, ``driveby-span`` and their
+``-quick`` twins; :mod:`vbi_env.study.driveby_runner`) takes ``--quick``, ``--speed``,
+``--level``, ``--profiles``, ``--seed``, ``--chunk-size``, ``--sensor-noise`` and
+``--record-interval``, and refuses the impact-factor study's other flags. Exit status: 0 on
+success, 2 on bad input (unknown preset, convention or config key, non-positive counts or
+speeds, an ``--out`` that holds another study), 130 when interrupted (finished crossings are
+kept; rerun with ``--resume``).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["build_parser", "config_from_args", "main"]
+__all__ = ["build_parser", "config_from_args", "driveby_config_from_args", "main"]
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -39,7 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
             "codes.csv, fig*.png, report.md. Running the same study into the same --out again "
             "recomputes it (the same numbers under the same BLAS thread setting, else to 1e-7 "
             "relative); --resume keeps its finished crossings and computes the "
-            "rest; an --out holding a different study is refused (exit 2)."
+            "rest; an --out holding a different study is refused (exit 2). "
+            "Drive-by presets (driveby, driveby-quick, driveby-span, driveby-span-quick) write "
+            "a labelled data set: driveby.json, chunks/chunk-*.npz (one file per chunk; "
+            "--resume keeps the chunks written), labels.csv, scenarios.csv, baseline.csv, "
+            "fig_driveby_f1.png (docs/study.md, Drive-by data set)."
         ),
     )
     g = p.add_argument_group("study")
@@ -79,6 +89,17 @@ def build_parser() -> argparse.ArgumentParser:
         "instead of --points)",
     )
     g.add_argument("--chunk-size", metavar="N", help="crossings per vector-env rollout")
+    d = p.add_argument_group("drive-by data set (a drive-by preset only)")
+    d.add_argument(
+        "--sensor-noise",
+        metavar="SIGMA",
+        help="Gaussian noise on the vehicle accelerations, m/s^2 (rad/s^2 on a pitch DOF)",
+    )
+    d.add_argument(
+        "--record-interval",
+        metavar="K",
+        help="keep every K-th integrator step (sampling rate 1/(K dt); default 10: 100 Hz)",
+    )
     r = p.add_argument_group("running")
     r.add_argument("--out", metavar="DIR", help="output folder (default: print only)")
     r.add_argument("--resume", action="store_true", help="continue the study in --out")
@@ -206,10 +227,132 @@ def config_from_args(args: argparse.Namespace):
     return cfg.replace(**changes) if changes else cfg
 
 
+#: The impact-factor study's flags a drive-by data set refuses (it has no such key).
+_STUDY_ONLY = ("config", "convention", "response", "points", "point")
+#: The drive-by data set's flags an impact-factor study refuses.
+_DRIVEBY_ONLY = ("sensor_noise", "record_interval")
+
+
+def _flag(name: str) -> str:
+    return f"--{name.replace('_', '-')}"
+
+
+def _driveby_run(args: argparse.Namespace) -> bool:
+    """Tell whether the arguments ask for a drive-by data set."""
+    from vbi_env.study.driveby_config import is_driveby_preset
+    from vbi_env.study.driveby_store import MANIFEST
+
+    if args.preset is not None:
+        return is_driveby_preset(args.preset)
+    given = any(getattr(args, k) is not None for k in _CONFIG_FLAGS)
+    return bool(
+        args.resume and not given and args.out is not None and (Path(args.out) / MANIFEST).exists()
+    )
+
+
+def driveby_config_from_args(args: argparse.Namespace) -> Any:
+    """Build the DrivebyConfig the arguments describe (None: resume the one in ``--out``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed by :func:`build_parser`, with a drive-by ``--preset``.
+
+    Returns
+    -------
+    DrivebyConfig or None
+        None when ``--resume`` is given without a preset.
+
+    Raises
+    ------
+    ConfigError
+        Bad input: a flag of the impact-factor study, a bad value.
+    """
+    from vbi_env.config import fail
+    from vbi_env.study.driveby_config import driveby_preset
+
+    for name in _STUDY_ONLY:
+        value = getattr(args, name)
+        if value is not None:
+            fail(
+                _flag(name),
+                value,
+                "a drive-by preset has no such setting (it takes --quick, --speed, --level, "
+                "--profiles, --seed, --chunk-size, --sensor-noise, --record-interval)",
+            )
+    if args.field_speeds:
+        fail("--field-speeds", True, "a drive-by preset has no such setting; give --speed")
+    if args.preset is None:
+        return None
+    cfg = driveby_preset(args.preset)
+    if args.quick:
+        cfg = cfg.quick()
+    changes: dict[str, Any] = {}
+    if args.speed:
+        changes["speeds"] = list(args.speed)
+    if args.level:
+        levels: list[Any] = []
+        for text in args.level:
+            try:
+                levels.append(float(text))
+            except ValueError:
+                levels.append(text)
+        changes["levels"] = levels
+    for name, low in (("profiles", 1), ("seed", 0), ("chunk_size", 1), ("record_interval", 1)):
+        if getattr(args, name) is not None:
+            changes[name] = _int(name, getattr(args, name), low)
+    if args.sensor_noise is not None:
+        try:
+            sigma = float(args.sensor_noise)
+        except ValueError:
+            fail("--sensor-noise", args.sensor_noise, "must be a number >= 0 (m/s^2)")
+        changes["sensor_noise"] = {"vehicle_acceleration": sigma}
+    return cfg.replace(**changes) if changes else cfg
+
+
 def _list_presets() -> str:
     from vbi_env.study.config import PRESETS
+    from vbi_env.study.driveby_config import DRIVEBY_PRESETS
 
-    return "\n".join(f"{name:<26}{p['study']['description']}" for name, p in PRESETS.items())
+    lines = [f"{name:<26}{p['study']['description']}" for name, p in PRESETS.items()]
+    lines += [f"{name:<26}{p['description']}" for name, p in DRIVEBY_PRESETS.items()]
+    return "\n".join(lines)
+
+
+def _main_driveby(args: argparse.Namespace, usage_error: Callable[[str], int]) -> int:
+    """``vbi-study`` with a drive-by preset (or resuming a drive-by folder)."""
+    from vbi_env.config import ConfigError
+    from vbi_env.study.driveby_runner import run_driveby
+
+    try:
+        config = driveby_config_from_args(args)
+        threads = _int("threads", args.threads, 0)
+        workers = None if args.workers is None else _int("workers", args.workers, 1)
+        if args.resume and args.out is None:
+            return usage_error("--resume needs --out DIR (the folder of the data set to continue)")
+        result = run_driveby(
+            config,
+            out=args.out,
+            resume=args.resume,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            figures=not args.no_figures,
+            threads=threads or None,
+        )
+    except ConfigError as err:
+        return usage_error(str(err))
+    except KeyboardInterrupt:
+        where = f" in {args.out}; continue with --resume" if args.out else ""
+        print(f"\nvbi-study: interrupted; finished chunk files are kept{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(result.table())
+    done = f"{len(result.computed)} chunk(s) computed"
+    if result.reused:
+        done += f", {len(result.reused)} reused from {args.out}"
+    print(f"{result.n_crossings} crossings ({done}) in {result.elapsed:.2f} s", end="")
+    print(f"; data set in {args.out}/" if args.out else " (no --out: nothing written)")
+    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -223,13 +366,22 @@ def main(argv: list[str] | None = None) -> int:
         print(_list_presets())
         return EXIT_OK
 
-    from vbi_env.config import ConfigError
+    from vbi_env.config import ConfigError, fail
 
     def usage_error(msg: str) -> int:
         print(f"vbi-study: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
 
+    if _driveby_run(args):
+        return _main_driveby(args, usage_error)
     try:
+        for name in _DRIVEBY_ONLY:
+            if getattr(args, name) is not None:
+                fail(
+                    _flag(name),
+                    getattr(args, name),
+                    "only a drive-by preset (driveby, ...) has this setting",
+                )
         config = config_from_args(args)
         threads = _int("threads", args.threads, 0)
         workers = None if args.workers is None else _int("workers", args.workers, 1)

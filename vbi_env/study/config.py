@@ -55,6 +55,7 @@ from vbi_env.errors import (
 )
 from vbi_env.study.env_table import CELL_ROAD_KEYS, check_env, crossing_defaults, merge_env
 from vbi_env.study.presets import (
+    DRIVEBY_PRESETS,
     FIELD_SPEEDS,
     PAPER_LEVELS,
     PRESETS,
@@ -494,9 +495,22 @@ STUDY_KEYS: tuple[str, ...] = ("preset", *keys_of(StudyConfig))
 
 def _preset_data(name: Any, path: str = "preset") -> dict[str, Any]:
     if not isinstance(name, str) or name not in PRESETS:
-        near = difflib.get_close_matches(str(name), list(PRESETS), n=1, cutoff=0.4)
+        if name in DRIVEBY_PRESETS:
+            fail(
+                path,
+                name,
+                "a drive-by data set, not an impact-factor study: run it with "
+                "vbi_env.study.run_driveby or vbi-study --preset",
+            )
+        known = [*PRESETS, *DRIVEBY_PRESETS]
+        near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.4)
         hint = f" (did you mean {near[0]!r}?)" if near else ""
-        fail(path, name, f"unknown study preset{hint}; valid presets: {', '.join(PRESETS)}")
+        fail(
+            path,
+            name,
+            f"unknown study preset{hint}; valid presets: {', '.join(PRESETS)}; drive-by "
+            f"presets (vbi-study, run_driveby): {', '.join(DRIVEBY_PRESETS)}",
+        )
     return copy.deepcopy(PRESETS[name])
 
 

@@ -172,3 +172,88 @@ PRESETS["platoon-quick"]["study"].update(
         f"and D, {QUICK_PROFILES} profiles each"
     ),
 )
+
+# ---------------------------------------------------------------------------------------------
+# the drive-by data set (vbi_env.study.driveby_config; docs/study.md "Drive-by data set")
+# ---------------------------------------------------------------------------------------------
+
+#: A light single-axle test cart, the classic drive-by sensor (docs/model.md §12; the library
+#: has no light vehicle): body 1000 kg on 1e5 N/m (2000 N s/m), axle 100 kg on a 1e6 N/m
+#: (1000 N s/m) tyre; 1.52 and 16.7 Hz on a rigid road; 1.1 t, 2.7 % of a 22.35 m span's mass.
+DRIVEBY_CART: dict[str, Any] = {
+    "name": "driveby-cart",
+    "axles": [
+        {
+            "body_mass": 1000.0,
+            "axle_mass": 100.0,
+            "suspension_stiffness": 1.0e5,
+            "suspension_damping": 2000.0,
+            "tyre_stiffness": 1.0e6,
+            "tyre_damping": 1000.0,
+        }
+    ],
+    "axle_spacing": [],
+    "engine": None,
+    "cg_height": 0.0,
+}
+#: The drive-by data set's own vehicles by name, beside the library's presets
+#: (vbi_env.presets.VEHICLE_PRESETS).
+DRIVEBY_VEHICLES: dict[str, dict[str, Any]] = {"cart": DRIVEBY_CART}
+#: Seeds per cell of a drive-by ``--quick`` run that has no quick twin.
+DRIVEBY_QUICK_PROFILES = 2
+
+_DRIVEBY_BASE: dict[str, Any] = {
+    "damage_span": 1,
+    "damage_locations": [0.25, 0.5],
+    "damage_length": 2.0,
+    "severities": [0.0, 0.1, 0.2, 0.3],
+    "speeds": [2.0, 5.0, 10.0],
+    "levels": ["smooth", "A", "B"],
+    "vehicles": ["foton-dumper", "cart"],
+    "profiles": 20,
+    "seed": 0,
+    "record_interval": 10,
+}
+#: The drive-by presets: damage scenarios x speeds x road classes x vehicles, plain tables of
+#: :class:`~vbi_env.study.driveby_config.DrivebyConfig` keys.
+DRIVEBY_PRESETS: dict[str, dict[str, Any]] = {}
+DRIVEBY_PRESETS["driveby"] = {
+    **_DRIVEBY_BASE,
+    "name": "driveby",
+    "bridge": "nguyen-tri-phuong",
+    "description": (
+        "Drive-by data set on the paper's bridge: a 2 m zone at 1/4 and 1/2 of span 1 with EI "
+        "reduced by 0, 10, 20, 30 % (7 scenarios) x 2, 5, 10 m/s x smooth, class A, B x FOTON "
+        "truck and a 1.1 t cart, 20 seeds, records at 100 Hz"
+    ),
+}
+_DRIVEBY_SPAN: dict[str, Any] = {
+    **_DRIVEBY_BASE,
+    "name": "driveby-span",
+    "bridge": "simply-supported",
+    "description": (
+        "The driveby grid on one 22.35 m simply supported span (an isolated first frequency: "
+        "f2 = 4 f1)"
+    ),
+}
+
+
+def _driveby_quick(base: dict[str, Any]) -> dict[str, Any]:
+    """Return the quick twin of a drive-by preset: 3 scenarios, 2 speeds, 2 levels, 2 seeds."""
+    return {
+        **copy.deepcopy(base),
+        "name": f"{base['name']}-quick",
+        "severities": [0.0, 0.3],
+        "speeds": [5.0, 10.0],
+        "levels": ["smooth", "A"],
+        "profiles": DRIVEBY_QUICK_PROFILES,
+        "description": (
+            f"Quick version of {base['name']}: undamaged and 30 % at 1/4 and 1/2 of span 1, 5 "
+            f"and 10 m/s, smooth and class A, truck and cart, {DRIVEBY_QUICK_PROFILES} seeds"
+        ),
+    }
+
+
+DRIVEBY_PRESETS["driveby-quick"] = _driveby_quick(DRIVEBY_PRESETS["driveby"])
+DRIVEBY_PRESETS["driveby-span"] = _DRIVEBY_SPAN
+DRIVEBY_PRESETS["driveby-span-quick"] = _driveby_quick(_DRIVEBY_SPAN)

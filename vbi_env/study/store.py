@@ -38,6 +38,7 @@ __all__ = [
     "StudyError",
     "atomic_write",
     "durable_append",
+    "folder_lock",
     "format_rows",
     "parse_run_line",
     "run_columns",
@@ -222,6 +223,48 @@ def _differences(a: dict[str, Any], b: dict[str, Any], limit: int = 6) -> str:
     return "; ".join(parts[:limit]) + more
 
 
+@contextlib.contextmanager
+def folder_lock(out: Path) -> Iterator[None]:
+    """Hold ``out/.vbi-study.lock`` (the pid) while a study or data set runs there.
+
+    A second vbi-study on the same folder is refused (:class:`StudyError`); a lock left by a
+    killed run (dead pid) is taken over.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder (created if missing).
+    """
+    if out.exists() and not out.is_dir():
+        raise StudyError(f"out = {str(out)!r} is not allowed: it exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / ".vbi-study.lock"
+    for _ in range(3):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid = int(path.read_text().split()[0])
+            except (OSError, ValueError, IndexError):
+                pid = None
+            if pid is not None and pid != os.getpid() and _alive(pid):
+                raise StudyError(
+                    f"out = {str(out)!r} is not allowed: another vbi-study (pid {pid}) is "
+                    f"running there; wait for it (or delete {path.name} if it is stale)"
+                ) from None
+            path.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        break
+    else:  # pragma: no cover - a race with another process
+        raise StudyError(f"out = {str(out)!r} is not allowed: cannot lock it")
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
 class ResultsStore:
     """The output folder of a study: study.json, runs.csv (journal, then sorted), summary.csv.
 
@@ -245,40 +288,9 @@ class ResultsStore:
 
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
-        """Hold ``out/.vbi-study.lock`` (the pid) while the study runs.
-
-        A second vbi-study on the same folder is refused (:class:`StudyError`); a lock left
-        by a killed run (dead pid) is taken over.
-        """
-        out = self.out
-        if out.exists() and not out.is_dir():
-            raise StudyError(f"out = {str(out)!r} is not allowed: it exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
-        path = out / ".vbi-study.lock"
-        for _ in range(3):
-            try:
-                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                try:
-                    pid = int(path.read_text().split()[0])
-                except (OSError, ValueError, IndexError):
-                    pid = None
-                if pid is not None and pid != os.getpid() and _alive(pid):
-                    raise StudyError(
-                        f"out = {str(out)!r} is not allowed: another vbi-study (pid {pid}) is "
-                        f"running there; wait for it (or delete {path.name} if it is stale)"
-                    ) from None
-                path.unlink(missing_ok=True)
-                continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(f"{os.getpid()}\n")
-            break
-        else:  # pragma: no cover - a race with another process
-            raise StudyError(f"out = {str(out)!r} is not allowed: cannot lock it")
-        try:
+        """Hold ``out/.vbi-study.lock`` (the pid) while the study runs (:func:`folder_lock`)."""
+        with folder_lock(self.out):
             yield
-        finally:
-            path.unlink(missing_ok=True)
 
     def meta(self) -> dict[str, Any]:
         """Return the contents of study.json: tool, version, format, hash, columns, config."""
@@ -312,10 +324,15 @@ class ResultsStore:
         Raises
         ------
         StudyError
-            The folder holds another study, results without study.json, an unreadable
-            study.json or rows that do not belong to this study.
+            The folder holds another study or a drive-by data set, results without
+            study.json, an unreadable study.json or rows that do not belong to this study.
         """
         out = self.out
+        if (out / "driveby.json").exists():
+            raise StudyError(
+                f"out = {str(out)!r} is not allowed: it holds a drive-by data set "
+                "(driveby.json); choose another --out for the study"
+            )
         has_meta = self.study_json.exists()
         has_results = self.runs_csv.exists() or self.summary_csv.exists()
         if not has_meta:
