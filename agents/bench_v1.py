@@ -55,8 +55,9 @@ __all__ = [
     "EPISODE_COLUMNS_V1",
     "REFERENCES",
     "hold",
-    "main",
+    "parser",
     "references",
+    "run",
     "run_suite",
     "score_policy",
 ]
@@ -369,12 +370,13 @@ def markdown_v1(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n\n".join(out)
 
 
-def _parser() -> argparse.ArgumentParser:
+def parser(parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
+    """The options of ``vbi-bench --suite v1`` (``parents``: ``vbi-bench``'s ``--suite``)."""
     p = argparse.ArgumentParser(
         prog="vbi-bench --suite v1",
         description="Score policies on the v1 tasks: 0 = best single constant speed, 1 = oracle.",
+        parents=list(parents),
     )
-    p.add_argument("--suite", choices=("v0", "v1"), default="v1")
     p.add_argument("--tasks", nargs="+", default=list(TASKS_V1), metavar="TASK")
     p.add_argument("--observations", nargs="+", default=list(OBSERVATIONS), metavar="MODE")
     p.add_argument(
@@ -406,12 +408,8 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``vbi-bench --suite v1``: exit status 0 on success, 2 on bad input."""
-    try:
-        args = _parser().parse_args(argv)
-    except SystemExit as err:
-        return int(err.code or 0)
+def run(args: argparse.Namespace) -> int:
+    """Run ``vbi-bench --suite v1`` on the parsed options: exit status 0, or 2 on bad input."""
     start = time.perf_counter()
 
     def log(msg: str) -> None:

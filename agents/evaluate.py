@@ -29,7 +29,10 @@ Protocol
 
 The episodes run in :mod:`agents.rollout`, the statistics come from :mod:`agents.metrics`, the
 tables from :mod:`agents.tables` and the figures from :mod:`agents.plots`; this module holds the
-protocol (:func:`benchmark`, :func:`constant_speed_sweep`) and the command line.
+protocol (:func:`benchmark`, :func:`constant_speed_sweep`) and the command line, one argparse
+CLI for both suites: ``--suite`` (:data:`SUITES`, default ``v0``) is parsed first and picks the
+parser of the other options, this protocol's or the v1 suite's (:mod:`agents.bench_v1`:
+``vbi-bench --suite v1 --help``).
 """
 
 from __future__ import annotations
@@ -43,7 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.bench_v1 import main as main_v1
+from agents.bench_v1 import parser as parser_v1
+from agents.bench_v1 import run as run_v1
 from agents.metrics import COLUMNS, compare_to_constant_speeds, summarize
 from agents.plots import plot_daf_vs_time, plot_trajectories
 from agents.registry import (
@@ -63,10 +67,13 @@ from agents.tables import comparison_markdown, markdown_table, write_csv
 
 __all__ = [
     "QUICK_EPISODES",
+    "SUITES",
     "SWEEP_SPEEDS",
     "benchmark",
     "constant_speed_sweep",
     "main",
+    "parse_args",
+    "suite_option",
 ]
 
 #: episodes per (task, policy) of ``--quick``
@@ -181,7 +188,26 @@ def _py(value: Any) -> Any:
 # ---------------------------------------------------------------------------------------------
 
 
-def _parser() -> argparse.ArgumentParser:
+#: the benchmark suites of ``vbi-bench --suite`` (the first is the default)
+SUITES: tuple[str, ...] = ("v0", "v1")
+
+
+def suite_option() -> argparse.ArgumentParser:
+    """The ``--suite`` option, a parent of each suite's parser (and parsed first, alone)."""
+    p = argparse.ArgumentParser(prog="vbi-bench", add_help=False)
+    p.add_argument(
+        "--suite",
+        choices=SUITES,
+        default=SUITES[0],
+        help="the benchmark suite: v0 (the default: the v0 control tasks on their fixed test "
+        "seeds) or v1 (the v1 tasks against constant speeds and an oracle); each suite has its "
+        "own options: 'vbi-bench --suite v1 --help' lists v1's",
+    )
+    return p
+
+
+def _parser(parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
+    """The options of the v0 suite (``parents``: the ``--suite`` option)."""
     p = argparse.ArgumentParser(
         prog="vbi-bench",
         description=(
@@ -189,13 +215,7 @@ def _parser() -> argparse.ArgumentParser:
             f"tasks (episode i uses env seed {TEST_SEED_START} + i), write a CSV and print a "
             "Markdown table."
         ),
-    )
-    p.add_argument(
-        "--suite",
-        choices=("v0", "v1"),
-        default="v0",
-        help="v0 (this protocol, the default) or v1 (vbi/*-v1 against constant speeds and an "
-        "oracle: vbi-bench --suite v1 --help)",
+        parents=list(parents),
     )
     p.add_argument(
         "--tasks",
@@ -287,26 +307,25 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _suite(argv: Sequence[str]) -> str:
-    """The value of ``--suite`` in ``argv`` ("v0" when absent)."""
-    for i, arg in enumerate(argv):
-        if arg == "--suite" and i + 1 < len(argv):
-            return argv[i + 1]
-        if arg.startswith("--suite="):
-            return arg.split("=", 1)[1]
-    return "v0"
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """Parse ``vbi-bench``'s arguments: ``--suite`` first, then all with that suite's parser.
+
+    Raises ``SystemExit`` as ``argparse`` does (0 after ``--help``, 2 on a bad argument).
+    """
+    suite = suite_option().parse_known_args(argv)[0].suite
+    make = {"v0": _parser, "v1": parser_v1}[suite]
+    return make([suite_option()]).parse_args(argv)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``vbi-bench``: exit status 0 on success, 2 on bad input (with a message naming it)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if _suite(argv) == "v1":
-        return main_v1(argv)
-    parser = _parser()
     try:
-        args = parser.parse_args(argv)
+        args = parse_args(argv)
     except SystemExit as err:  # --help (0) or an argparse error (2), message already printed
         return int(err.code or 0)
+    if args.suite == "v1":
+        return run_v1(args)
     start = time.perf_counter()
 
     def log(msg: str) -> None:

@@ -42,7 +42,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from vbi_env.envs import ENV_IDS, ActionMap, CrossingGeometry, ObservationLayout
+from vbi_env.envs import V0_IDS, ActionMap, CrossingGeometry, ObservationLayout
 
 __all__ = [
     "ConstantDeceleration",
@@ -121,9 +121,9 @@ class TaskSpec:
         if isinstance(env, TaskSpec):
             return env
         if isinstance(env, str):
-            if env not in ENV_IDS:
+            if env not in V0_IDS:
                 raise ValueError(
-                    f"env id {env!r} is not a vbi_env id: valid ids are {', '.join(ENV_IDS)}"
+                    f"env id {env!r} is not a vbi_env id: valid ids are {', '.join(V0_IDS)}"
                 )
             made = gym.make(env, **dict(config or {}))
             try:

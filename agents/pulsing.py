@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.registry import benchmark_seeds
-from vbi_env.envs import CONTROL_IDS, V1_IDS
+from vbi_env.envs import V0_CONTROL_IDS, V1_IDS
 
 __all__ = [
     "BOUND",
@@ -48,7 +48,7 @@ BOUND = 0.03
 #: test episodes of the acceptance (the benchmark's first test seeds)
 SEEDS = 20
 #: the ids measured: the v1 tasks and, for contrast, the v0 control tasks
-IDS: tuple[str, ...] = (*V1_IDS, *CONTROL_IDS)
+IDS: tuple[str, ...] = (*V1_IDS, *V0_CONTROL_IDS)
 #: config overrides of every run, by env id (an ablation; a smaller bridge in the tests)
 OVERRIDES: dict[str, dict[str, Any]] = {}
 

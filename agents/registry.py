@@ -23,7 +23,7 @@ from typing import Any
 
 from agents.learned import ALGOS, load_policy
 from agents.policies import ConstantDeceleration, ConstantSpeed, Policy, RuleBased, TaskSpec
-from vbi_env.envs import CONTROL_IDS, ENV_IDS
+from vbi_env.envs import V0_CONTROL_IDS, V0_IDS
 
 __all__ = [
     "ALGOS",
@@ -53,8 +53,8 @@ def _short_name(env_id: str) -> str:
 
 
 #: benchmark task name -> env id (each with the id's default config): the env ids whose action
-#: changes the truck's speed (``vbi_env.envs.CONTROL_IDS``), in their order
-TASKS: dict[str, str] = {_short_name(env_id): env_id for env_id in CONTROL_IDS}
+#: changes the truck's speed (``vbi_env.envs.V0_CONTROL_IDS``), in their order
+TASKS: dict[str, str] = {_short_name(env_id): env_id for env_id in V0_CONTROL_IDS}
 
 #: baselines of the benchmark table (any ``constant-speed-<v>`` is valid too)
 BASELINE_POLICIES: tuple[str, ...] = (
@@ -133,7 +133,7 @@ def make_policy(
     FileNotFoundError naming the file.
     """
     check_policy_name(name)
-    if isinstance(env, str) and env not in ENV_IDS:
+    if isinstance(env, str) and env not in V0_IDS:
         env = resolve_task(env)
     spec = TaskSpec.from_env(env, config)
     m = _CONSTANT_SPEED.match(name)

@@ -21,7 +21,7 @@ import tempfile
 
 from bench_support import load, machine
 
-from vbi_env.envs.spec import ENV_IDS, V1_IDS
+from vbi_env.envs.spec import V0_IDS, V1_IDS
 
 _CASE = r"""
 import json, sys, time
@@ -68,7 +68,7 @@ def run_case(env_id: str, num_envs: int, cache: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--ids", nargs="+", default=[*ENV_IDS, *V1_IDS])
+    parser.add_argument("--ids", nargs="+", default=[*V0_IDS, *V1_IDS])
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 64])
     parser.add_argument("--json", help="write the rows to this file")
     args = parser.parse_args()

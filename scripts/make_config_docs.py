@@ -47,7 +47,7 @@ from vbi_env.config.rigid_vehicle import (
     RigidVehicleConfig,
     TrailerConfig,
 )
-from vbi_env.envs.spec import ENV_SPECS
+from vbi_env.envs.spec import ENV_DEFINITIONS
 from vbi_env.study.config import StudyConfig
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "envs.md"
@@ -99,9 +99,9 @@ def env_rows(env_id: str) -> list[Row]:
     """The key rows of one env id: every key for Crossing-v0; for the other ids the keys the
     task adds or gives another default than Crossing-v0.
     """
-    config_class = ENV_SPECS[env_id].config_class
+    config_class = ENV_DEFINITIONS[env_id].config_class
     rows = describe(config_class)
-    base_class = ENV_SPECS[next(iter(ENV_SPECS))].config_class
+    base_class = ENV_DEFINITIONS[next(iter(ENV_DEFINITIONS))].config_class
     if config_class is base_class:
         return rows
     base = {(r.key, r.default) for r in describe(base_class)}
@@ -110,7 +110,7 @@ def env_rows(env_id: str) -> list[Row]:
 
 def blocks() -> dict[str, str]:
     """Marker name -> generated Markdown."""
-    out = {env_id: render(env_rows(env_id)) for env_id in ENV_SPECS}
+    out = {env_id: render(env_rows(env_id)) for env_id in ENV_DEFINITIONS}
     for name, cls in TABLES.items():
         out[name] = render(describe(cls))
     out["study"] = render(describe(StudyConfig))

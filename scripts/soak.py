@@ -31,11 +31,11 @@ import gymnasium as gym
 import numpy as np
 import psutil
 
-from vbi_env.envs import ENV_SPECS, V1_IDS, env_spec
+from vbi_env.envs import ENV_DEFINITIONS, V1_IDS, env_definition
 from vbi_env.envs.options import OPTION_KEYS
 from vbi_env.fuzz.options import Options, check_pins, check_refusal, valid_value
 
-IDS = tuple(ENV_SPECS)
+IDS = tuple(ENV_DEFINITIONS)
 
 #: a 12 m span on a coarse mesh, a rough road of 32 harmonics, 20-step decisions
 SOAK_CONFIG: dict[str, Any] = {
@@ -68,7 +68,7 @@ def rss_mb() -> float:
 
 
 def _action(env_id: str, rng: np.random.Generator, batch: int | None = None):
-    if not env_spec(env_id).controlled:
+    if not env_definition(env_id).controlled:
         return 0 if batch is None else np.zeros(batch, dtype=np.int64)
     shape = (1,) if batch is None else (batch, 1)
     return rng.uniform(-1.0, 1.0, size=shape).astype(np.float32)

@@ -24,7 +24,7 @@ import pytest
 import vbi_env
 from vbi_env.config import RoadConfig, SolverConfig
 from vbi_env.core.reproducibility import printed_matches
-from vbi_env.envs import ENV_SPECS
+from vbi_env.envs import ENV_DEFINITIONS
 from vbi_env.study import RUN_COLUMNS, preset
 
 pytestmark = pytest.mark.pinned  # compares with stored results: the reproducibility policy
@@ -329,8 +329,8 @@ def test_api_md_names_exist_and_cover_the_public_api():
 def test_api_md_env_ids():
     api = text(DOCS / "api.md")
     ids = set(re.findall(r"`(vbi/[A-Za-z]+-v\d+)`", api))
-    assert ids == set(ENV_SPECS)  # every registered id, and only those
-    for env_id, spec in ENV_SPECS.items():  # the classes it names are the id's entry points
+    assert ids == set(ENV_DEFINITIONS)  # every registered id, and only those
+    for env_id, spec in ENV_DEFINITIONS.items():  # the classes it names are the id's entry points
         assert f"`{spec.module}.{spec.env_class}`" in api, env_id
         assert f"`{spec.module}.{spec.vector_env_class}`" in api, env_id
 

@@ -2,16 +2,19 @@
 
 A bad value raises :class:`ConfigError` (a ``ValueError``) in one wording,
 ``<key> = <value> is not allowed: <what is allowed>``, and an unknown key names the nearest
-valid one (:class:`UnknownKeyError`, also a ``TypeError``). This module is the bottom layer: it
-imports nothing of the package, so the presets, the config declarations (:mod:`vbi_env.config`)
-and every layer above can use it.
+valid one (:class:`UnknownKeyError`, also a ``TypeError``). A public name that was renamed
+stays importable under its former name, with a ``DeprecationWarning``
+(:func:`deprecated_aliases`). This module is the bottom layer: it imports nothing of the
+package, so the presets, the config declarations (:mod:`vbi_env.config`) and every layer above
+can use it.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Iterable, Mapping, Sequence
+import warnings
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -28,6 +31,7 @@ __all__ = [
     "check_real",
     "check_sequence",
     "check_text",
+    "deprecated_aliases",
     "fail",
 ]
 
@@ -231,3 +235,35 @@ def check_sequence(path: str, value: Any, *, min_len: int = 0) -> list[Any]:
     if len(items) < min_len:
         fail(path, value, f"must be a list with at least {min_len} item(s)")
     return items
+
+
+def deprecated_aliases(module: str, aliases: Mapping[str, tuple[str, Any]]) -> Callable[[str], Any]:
+    """Return a module ``__getattr__`` that serves renamed names under their former names.
+
+    Reading a former name gives the renamed object and a ``DeprecationWarning`` that names
+    the new one; any other missing name raises ``AttributeError`` as usual. The former names
+    stay out of the module's ``__all__``.
+
+    Parameters
+    ----------
+    module : str
+        The module's ``__name__``.
+    aliases : mapping
+        Former name -> (the new name as the warning gives it, the object).
+
+    Returns
+    -------
+    callable
+        The module's ``__getattr__`` (PEP 562): ``__getattr__ = deprecated_aliases(__name__,
+        {"ENV_IDS": ("vbi_env.V0_IDS", V0_IDS)})`` at the end of the module.
+    """
+
+    def __getattr__(name: str) -> Any:
+        try:
+            new, value = aliases[name]
+        except KeyError:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}") from None
+        warnings.warn(f"{module}.{name} is deprecated: use {new}", DeprecationWarning, stacklevel=2)
+        return value
+
+    return __getattr__

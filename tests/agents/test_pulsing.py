@@ -11,7 +11,7 @@ import numpy as np
 
 from agents import pulsing
 from agents.registry import TEST_SEED_START
-from vbi_env.envs import CONTROL_IDS, V1_IDS
+from vbi_env.envs import V0_CONTROL_IDS, V1_IDS
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "check_pulsing.py"
 
@@ -24,16 +24,16 @@ def test_the_square_wave_and_the_constant_action():
 
 
 def test_the_acceptance_is_the_official_v1_run_only(monkeypatch):
-    assert (*V1_IDS, *CONTROL_IDS) == pulsing.IDS
+    assert (*V1_IDS, *V0_CONTROL_IDS) == pulsing.IDS
     assert pulsing.exceeds(V1_IDS[0], 0.031) and not pulsing.exceeds(V1_IDS[1], -0.03)
-    assert not pulsing.exceeds(CONTROL_IDS[0], 0.8)  # v0: the contrast, not the acceptance
+    assert not pulsing.exceeds(V0_CONTROL_IDS[0], 0.8)  # v0: the contrast, not the acceptance
     assert not pulsing.exceeds(V1_IDS[0], 0.5, half_period=1.0)
     monkeypatch.setitem(pulsing.OVERRIDES, V1_IDS[0], {"approach_length": 5.0})
     assert not pulsing.exceeds(V1_IDS[0], 0.5)
 
 
 def test_the_actuator_ablation_overrides_the_v1_truck_only():
-    out = pulsing.actuator_overrides([*V1_IDS, CONTROL_IDS[0]], {"max_jerk": float("inf")})
+    out = pulsing.actuator_overrides([*V1_IDS, V0_CONTROL_IDS[0]], {"max_jerk": float("inf")})
     assert set(out) == set(V1_IDS)
     for table in out.values():
         assert table == {

@@ -8,7 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from agents.bench_v1 import REFERENCES, main
+from agents.bench_v1 import REFERENCES
+from agents.evaluate import main
 from agents.plugin import load_callable
 from agents.suite_v1 import (
     FULL,

@@ -1,17 +1,38 @@
-"""``vbi-bench`` without ``--suite`` (or with ``--suite v0``) is the v0 benchmark, unchanged."""
+"""``vbi-bench`` without ``--suite`` (or with ``--suite v0``) is the v0 benchmark, unchanged;
+``--suite`` is an option of the one argparse CLI, shown by ``--help`` of either suite."""
 
 from __future__ import annotations
 
 import csv
 
-from agents.evaluate import _suite, main
+import pytest
+
+from agents.evaluate import SUITES, main, parse_args
 
 
 def test_the_default_suite_is_v0():
-    assert _suite([]) == "v0"
-    assert _suite(["--quick"]) == "v0"
-    assert _suite(["--suite", "v1"]) == "v1"
-    assert _suite(["--suite=v1"]) == "v1"
+    assert SUITES == ("v0", "v1")
+    assert parse_args([]).suite == "v0"
+    assert parse_args(["--quick"]).suite == "v0"
+    assert parse_args(["--suite", "v0", "--out", "x.csv"]).out.name == "x.csv"
+    v1 = parse_args(["--suite", "v1", "--quick"])
+    assert v1.suite == "v1" and v1.quick and v1.out.name == "results_v1.csv"
+    assert parse_args(["--quick", "--suite=v1", "--observations", "full"]).observations == ["full"]
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--suite", "v1", "--help"]])
+def test_help_shows_the_suite_option(argv, capsys):
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "--suite {v0,v1}" in out
+    assert ("--observations" in out) == ("v1" in argv)  # the chosen suite's own options
+
+
+def test_a_bad_suite_or_an_option_of_the_other_suite_is_refused(capsys):
+    assert main(["--suite", "v2"]) == 2
+    assert "invalid choice: 'v2'" in capsys.readouterr().err
+    assert main(["--observations", "full"]) == 2  # a v1 option without --suite v1
+    assert "unrecognized arguments: --observations" in capsys.readouterr().err
 
 
 def test_suite_v0_gives_the_same_table(tmp_path):

@@ -12,7 +12,7 @@ import pytest
 import vbi_env
 from vbi_env.config import ConfigError, VehicleConfig
 from vbi_env.config.platoon import HEADWAY, PlatoonConfig, coerce_platoon
-from vbi_env.core.vehicle import Vehicle, build_vehicle
+from vbi_env.core.vehicle import IndependentAxleVehicle, build_vehicle
 
 NUMPY = {"backend": "numpy", "dt": 0.002}
 DUMPER = "foton-dumper"
@@ -171,7 +171,7 @@ def test_engines_of_a_platoon_must_share_one_frequency():
 
 def test_vehicle_class_accepts_the_platoon_config():
     cfg = coerce_platoon(platoon([DUMPER, DUMPER], 8.0))
-    v = Vehicle(cfg)
+    v = IndependentAxleVehicle(cfg)
     assert v.n_axles == 6 and v.config is cfg
     assert v.wheelbase == build_vehicle(DUMPER).wheelbase
 

@@ -14,7 +14,7 @@ import pytest
 import scipy.linalg
 
 from vbi_env import ConfigError, build_vehicle
-from vbi_env.core.vehicle import GRAVITY, RigidBodyVehicle, Vehicle
+from vbi_env.core.vehicle import GRAVITY, IndependentAxleVehicle, RigidBodyVehicle
 from vbi_env.presets import vehicle_preset
 
 
@@ -365,7 +365,9 @@ def test_build_vehicle_of_a_body_table_is_rigid():
     )
     act = v.actuator()
     assert act.brake_time_constant == 0.45 and act.mass == pytest.approx(16800.0)
-    assert isinstance(build_vehicle("foton-dumper"), Vehicle)  # independent axles unchanged
+    assert isinstance(
+        build_vehicle("foton-dumper"), IndependentAxleVehicle
+    )  # independent axles unchanged
 
 
 @pytest.mark.parametrize(
@@ -449,7 +451,7 @@ def test_independent_axle_table_keeps_the_axles_and_the_weight(name):
     rigid = build_vehicle(name)
     table = rigid.independent_axle_table()
     twin = build_vehicle(table)
-    assert isinstance(twin, Vehicle) and twin.n_axles == rigid.n_axles
+    assert isinstance(twin, IndependentAxleVehicle) and twin.n_axles == rigid.n_axles
     # the twin loads each axle as the rigid body does, and so weighs what it weighs: vertical
     # equilibrium of the rigid vehicle (its static tyre loads sum to its weight)
     np.testing.assert_allclose(twin.static_axle_loads, rigid.static_axle_loads, rtol=1e-12)

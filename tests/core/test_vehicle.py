@@ -122,3 +122,19 @@ def test_engine_excitation_steady_state_matches_frequency_response():
 def test_bad_vehicle_config(cfg, match):
     with pytest.raises(ConfigError, match=match):
         build_vehicle(cfg)
+
+
+def test_vehicle_is_the_deprecated_name_of_the_independent_axle_vehicle():
+    """``Vehicle`` (docs/api.md) stays importable, with a DeprecationWarning naming the new name."""
+    from vbi_env.core import IndependentAxleVehicle
+
+    for module in (vbi_env, vbi_env.core, vbi_env.core.vehicle):
+        with pytest.warns(DeprecationWarning, match="IndependentAxleVehicle"):
+            assert module.Vehicle is IndependentAxleVehicle
+        assert "Vehicle" not in getattr(module, "__all__", ())
+    with pytest.warns(DeprecationWarning):
+        from vbi_env import Vehicle
+    assert isinstance(build_vehicle("foton-dumper"), Vehicle)
+    assert repr(build_vehicle("foton-dumper")).startswith("IndependentAxleVehicle('foton-dumper'")
+    with pytest.raises(AttributeError, match="no attribute 'Vehicles'"):
+        vbi_env.Vehicles  # noqa: B018

@@ -10,14 +10,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import vbi_env  # noqa: F401  (registers the env ids)
-from vbi_env.envs.spec import CONTROL_IDS, ENV_IDS, ENV_SPECS
+from vbi_env.envs.spec import ENV_DEFINITIONS, V0_CONTROL_IDS, V0_IDS
 
-IDS = ENV_IDS
+IDS = V0_IDS
 __all__ = [
-    "CONTROL_IDS",
     "FAST",
     "IDS",
     "UNBOUNDED_BOX",
+    "V0_CONTROL_IDS",
     "action_sequence",
     "assert_info_equal",
     "fast",
@@ -45,7 +45,7 @@ def action_sequence(env_id: str, steps: int, num_envs: int | None = None, seed: 
     """Reproducible random actions (zeros for the no-op Crossing-v0)."""
     rng = np.random.default_rng(seed)
     shape = (steps,) if num_envs is None else (steps, num_envs)
-    if not ENV_SPECS[env_id].controlled:
+    if not ENV_DEFINITIONS[env_id].controlled:
         return np.zeros(shape, dtype=np.int64)
     return rng.uniform(-1.0, 1.0, size=(*shape, 1)).astype(np.float32)
 

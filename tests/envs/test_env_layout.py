@@ -21,8 +21,8 @@ ALLOWED: dict[str, set[str]] = {
     "crossing": {"config", "single", "task", "vector"},
     "speed_control": {"config", "rewards", "single", "task", "vector"},
     "braking": {"config", "rewards", "single", "task", "vector"},
-    "speed_control_v1": {"config_v1", "rewards", "rigid_task", "single", "vector"},
-    "braking_v1": {"config_v1", "rewards", "rigid_task", "single", "vector"},
+    "speed_control_v1": {"actuator_task", "config_v1", "rewards", "single", "vector"},
+    "braking_v1": {"actuator_task", "config_v1", "rewards", "single", "vector"},
     # the Gymnasium faces of a task
     "single": {"actions", "observation", "options", "render", "task"},
     "vector": {"actions", "observation", "options", "render", "task"},
@@ -31,14 +31,14 @@ ALLOWED: dict[str, set[str]] = {
     "task": {"actions", "config", "guards", "observation", "rewards", "spec"},
     "spec": {"actions", "config", "config_v1"},
     # the v1 control tasks: rigid-body trucks through their actuators
-    "rigid_task": {
+    "actuator_task": {
         "actions",
         "config_v1",
         "guards",
-        "lanes",
         "observation",
         "observation_v1",
         "options",
+        "payload_simulators",
         "rewards",
         "rewards_v1",
         "spec",
@@ -46,7 +46,7 @@ ALLOWED: dict[str, set[str]] = {
         "task",
     },
     "sub_intervals": set(),  # the actuator sub-intervals of a v1 decision, planned first
-    "lanes": set(),
+    "payload_simulators": set(),  # one simulator per payload level
     "observation_v1": {"observation"},
     "rewards_v1": set(),
     "config_v1": {"config"},

@@ -14,21 +14,21 @@ import pytest
 from envs_support import FAST, IDS
 
 import vbi_env
-from vbi_env.envs import ENV_IDS, ENV_SPECS, register_envs
+from vbi_env.envs import ENV_DEFINITIONS, V0_IDS, register_envs
 
 
 def test_import_registers_every_id_with_a_vector_entry_point():
-    assert set(ENV_IDS) == set(IDS)
+    assert set(V0_IDS) == set(IDS)
     for env_id in IDS:
         spec = gym.spec(env_id)
-        assert spec.entry_point == ENV_SPECS[env_id].entry_point
-        assert spec.vector_entry_point == ENV_SPECS[env_id].vector_entry_point
+        assert spec.entry_point == ENV_DEFINITIONS[env_id].entry_point
+        assert spec.vector_entry_point == ENV_DEFINITIONS[env_id].vector_entry_point
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_the_spec_agrees_with_what_its_entry_points_load(env_id):
-    """Each entry point loads the class whose task uses the spec's config and control kind."""
-    s = ENV_SPECS[env_id]
+def test_the_definition_agrees_with_what_its_entry_points_load(env_id):
+    """Each entry point loads the class whose task uses the definition's config and control."""
+    s = ENV_DEFINITIONS[env_id]
     single = gym.envs.registration.load_env_creator(s.entry_point)
     vector = gym.envs.registration.load_env_creator(s.vector_entry_point)
     assert single.task_class is vector.task_class
@@ -36,6 +36,9 @@ def test_the_spec_agrees_with_what_its_entry_points_load(env_id):
     assert s.config_class.env_id == env_id and s.config_class.controlled == s.controlled
     env = gym.make(env_id, **FAST)
     assert env.get_wrapper_attr("action_map").control == s.control
+    # the package's definition on the task, Gymnasium's EnvSpec on the env: two names
+    assert env.unwrapped.task.definition is s
+    assert isinstance(env.spec, gym.envs.registration.EnvSpec) and env.spec.id == env_id
     env.close()
 
 
@@ -47,6 +50,30 @@ def test_registration_is_idempotent():
         register_envs()
     assert all(gym.registry[env_id] is before[env_id] for env_id in IDS)
     assert vbi_env.__version__
+
+
+def test_the_former_names_are_deprecated_aliases():
+    """``ENV_IDS``, ``env_spec``, ``ENV_SPECS``, ``EnvSpec`` (docs/api.md) still work, warning."""
+    from vbi_env.envs import spec
+
+    new = {
+        "ENV_IDS": V0_IDS,
+        "env_spec": vbi_env.env_definition,
+        "ENV_SPECS": ENV_DEFINITIONS,
+        "EnvSpec": spec.EnvDefinition,
+    }
+    for module, names in (
+        (vbi_env, ("ENV_IDS", "env_spec")),
+        (vbi_env.envs, tuple(new)),
+        (spec, tuple(new)),
+    ):
+        for name in names:
+            with pytest.warns(DeprecationWarning, match=f"{module.__name__}.{name} is deprecated"):
+                assert getattr(module, name) is new[name]
+            assert name not in module.__all__
+    assert V0_IDS == ("vbi/Crossing-v0", "vbi/SpeedControl-v0", "vbi/Braking-v0")
+    with pytest.raises(AttributeError):
+        vbi_env.envs.ENV_ID  # noqa: B018
 
 
 _CHILD = """
@@ -113,8 +140,8 @@ for name in ("torch", "stable_baselines3", "matplotlib"):
 import gymnasium as gym
 import vbi_env
 from vbi_env.envs import sb3
-from vbi_env.envs.spec import CROSSING_ID, ENV_IDS, SPEED_CONTROL_ID
-for env_id in ENV_IDS:
+from vbi_env.envs.spec import CROSSING_ID, V0_IDS, SPEED_CONTROL_ID
+for env_id in V0_IDS:
     env = gym.make(env_id, bridge="simply-supported")
     env.reset(seed=0)
     env.step(env.action_space.sample())

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from envs_support import CONTROL_IDS, FAST, IDS
+from envs_support import FAST, IDS, V0_CONTROL_IDS
 
 sb3 = pytest.importorskip("stable_baselines3")
 
@@ -66,7 +66,7 @@ def test_truncation_is_reported_to_sb3():
     assert all(info["TimeLimit.truncated"] for info in infos)
 
 
-@pytest.mark.parametrize("env_id", CONTROL_IDS)
+@pytest.mark.parametrize("env_id", V0_CONTROL_IDS)
 def test_short_ppo_run_through_the_adapter_with_vec_normalize(env_id):
     from stable_baselines3 import PPO
 

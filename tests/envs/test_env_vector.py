@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from envs_support import CONTROL_IDS, FAST, IDS, action_sequence
+from envs_support import FAST, IDS, V0_CONTROL_IDS, action_sequence
 from gymnasium.vector import AutoresetMode
 
 from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, SPEED_CONTROL_ID
@@ -112,7 +112,7 @@ def test_seed_list_and_unseeded_rows():
         venv.reset(seed=[1, 2])
 
 
-@pytest.mark.parametrize("env_id", CONTROL_IDS)
+@pytest.mark.parametrize("env_id", V0_CONTROL_IDS)
 def test_disabled_autoreset_with_reset_mask(env_id):
     n = 3
     venv = make_vec(env_id, n, autoreset_mode=AutoresetMode.DISABLED, **FAST)

@@ -25,10 +25,10 @@ import pytest
 import vbi_env  # noqa: F401  (registers the env ids)
 from vbi_env.config import ConfigError
 from vbi_env.envs.config_v1 import ROAD_CLASSES
-from vbi_env.envs.spec import ENV_SPECS, V1_IDS
+from vbi_env.envs.spec import ENV_DEFINITIONS, V1_IDS
 from vbi_env.errors import UnknownKeyError
 
-ALL_IDS = tuple(ENV_SPECS)
+ALL_IDS = tuple(ENV_DEFINITIONS)
 ROOT = Path(__file__).resolve().parents[2]
 #: short episodes (10-25 steps of 0.2 s on one 22.35 m span), as tests/envs/envs_support.py
 FAST: dict[str, Any] = {
@@ -76,7 +76,7 @@ def test_an_unknown_keyword_is_a_type_error_as_python_raises_it(env_id):
 def test_an_unknown_key_error_survives_pickling():
     """Gymnasium's AsyncVectorEnv sends a worker's error to the parent pickled."""
     with pytest.raises(UnknownKeyError) as err:
-        ENV_SPECS["vbi/Crossing-v0"].config_class.from_kwargs(frameskip=1)
+        ENV_DEFINITIONS["vbi/Crossing-v0"].config_class.from_kwargs(frameskip=1)
     again = pickle.loads(pickle.dumps(err.value))
     assert type(again) is UnknownKeyError and str(again) == str(err.value)
 

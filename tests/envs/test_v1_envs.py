@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode
 
 import vbi_env  # noqa: F401  (registers the ids)
 from vbi_env.envs.config_v1 import ROAD_CLASSES
-from vbi_env.envs.spec import CONTROL_IDS, ENV_IDS, ENV_SPECS, V1_IDS
+from vbi_env.envs.spec import ENV_DEFINITIONS, V0_CONTROL_IDS, V0_IDS, V1_IDS
 from vbi_env.envs.vector import VBIVectorEnv
 
 pytestmark = pytest.mark.filterwarnings(UNBOUNDED_BOX)
@@ -33,13 +33,13 @@ def make_vec(env_id, n, **kw):
 
 def test_v1_ids_are_registered_beside_the_frozen_v0_suite():
     assert V1_IDS == ("vbi/SpeedControl-v1", "vbi/Braking-v1")
-    assert ENV_IDS == ("vbi/Crossing-v0", "vbi/SpeedControl-v0", "vbi/Braking-v0")
-    assert CONTROL_IDS == ("vbi/SpeedControl-v0", "vbi/Braking-v0")
+    assert V0_IDS == ("vbi/Crossing-v0", "vbi/SpeedControl-v0", "vbi/Braking-v0")
+    assert V0_CONTROL_IDS == ("vbi/SpeedControl-v0", "vbi/Braking-v0")
     for env_id in V1_IDS:
         spec = gym.registry[env_id]
-        assert spec.entry_point == ENV_SPECS[env_id].entry_point
-        assert spec.vector_entry_point == ENV_SPECS[env_id].vector_entry_point
-        assert ENV_SPECS[env_id].control == "actuator"
+        assert spec.entry_point == ENV_DEFINITIONS[env_id].entry_point
+        assert spec.vector_entry_point == ENV_DEFINITIONS[env_id].vector_entry_point
+        assert ENV_DEFINITIONS[env_id].control == "actuator"
         env = gym.make(env_id)
         assert env.unwrapped.config.vehicle.name == "foton-dumper-rigid"
         assert env.action_space == gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -120,7 +120,7 @@ def test_sub_env_i_equals_single_env_seeded_s_plus_i(env_id, mode, observation):
     obs, info = venv.reset(seed=seed)
     trace = [venv.step(a) for a in actions]
     ends = 0
-    lanes = set()
+    payloads = set()
     for i in range(n):
         _, ref = _single_trace(env_id, seed + i, actions[:, i], mode, cfg)
         env = gym.make(env_id, **cfg)
@@ -134,10 +134,10 @@ def test_sub_env_i_equals_single_env_seeded_s_plus_i(env_id, mode, observation):
             assert (v[2][i], v[3][i]) == (r[2], r[3]), (k, i)
             for key in r[4]:
                 _close(v[4][key][i], r[4][key], key)
-                lanes.add(float(r[4]["payload"]))
+                payloads.add(float(r[4]["payload"]))
             ends += bool(r[2] or r[3])
     assert ends >= n  # every sub-env finished at least one episode
-    assert len(lanes) >= 2  # episodes on different payload levels shared the batch
+    assert len(payloads) >= 2  # episodes on different payload levels shared the batch
 
 
 @pytest.mark.parametrize("env_id", V1_IDS)

@@ -20,9 +20,9 @@ import vbi_env
 from vbi_env.config import ConfigError, RoadConfig
 from vbi_env.core import DtWarning, NonFiniteStateError, RoadModel, RoadProfile
 from vbi_env.envs import task as envs_task
-from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, ENV_IDS, SPEED_CONTROL_ID
+from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, SPEED_CONTROL_ID, V0_IDS
 
-IDS = ENV_IDS
+IDS = V0_IDS
 FAST = {
     "bridge": "simply-supported",
     "road": {"class": "A", "harmonics": 16},

@@ -32,9 +32,16 @@ from vbi_env.config import (
 from vbi_env.core import DtWarning, RoadModel, RoadProfile
 from vbi_env.envs import task as envs_task
 from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
-from vbi_env.envs.spec import BRAKING_ID, CROSSING_ID, ENV_IDS, ENV_SPECS, SPEED_CONTROL_ID, V1_IDS
+from vbi_env.envs.spec import (
+    BRAKING_ID,
+    CROSSING_ID,
+    ENV_DEFINITIONS,
+    SPEED_CONTROL_ID,
+    V0_IDS,
+    V1_IDS,
+)
 
-IDS = ENV_IDS
+IDS = V0_IDS
 SEC = {"youngs_modulus": 3e10, "density": 2500.0, "area": 1.0, "second_moment": 0.5}
 BRIDGE = {"spans": [20.0], **SEC, "element_length": 1.0}
 TWO_SPANS = {"spans": [20.0, 20.0], **SEC, "element_length": 1.0, "link_slab": {"length": 1.4}}
@@ -493,7 +500,7 @@ def test_config_round_trips_through_plain_dicts():
             assert coerce(config_to_dict(cfg)) == cfg
         solver = SolverConfig.coerce(fuzz.random_solver(rng))
         assert SolverConfig.coerce(config_to_dict(solver)) == solver
-    v1 = {i: ENV_SPECS[i].config_class for i in V1_IDS}
+    v1 = {i: ENV_DEFINITIONS[i].config_class for i in V1_IDS}
     for env_id, cls in {**ENV_CLASSES, **v1}.items():
         for _ in range(10):
             cfg = cls.from_kwargs(**fuzz.random_env_kwargs(rng, env_id))

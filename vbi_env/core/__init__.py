@@ -9,7 +9,8 @@ from vbi_env.core.plan import CrossingPlan, build_model, plan_crossing
 from vbi_env.core.road import RoadModel, RoadProfile, RoadTable, build_road
 from vbi_env.core.simulate import CrossingResult, simulate
 from vbi_env.core.simulator import Simulator
-from vbi_env.core.vehicle import RigidBodyVehicle, Vehicle, build_vehicle
+from vbi_env.core.vehicle import IndependentAxleVehicle, RigidBodyVehicle, build_vehicle
+from vbi_env.errors import deprecated_aliases
 
 __all__ = [
     "GRAVITY",
@@ -19,6 +20,7 @@ __all__ = [
     "CrossingPlan",
     "CrossingResult",
     "DtWarning",
+    "IndependentAxleVehicle",
     "LongitudinalActuator",
     "NonFiniteStateError",
     "RigidBodyVehicle",
@@ -26,7 +28,6 @@ __all__ = [
     "RoadProfile",
     "RoadTable",
     "Simulator",
-    "Vehicle",
     "build_bridge",
     "build_model",
     "build_road",
@@ -34,3 +35,8 @@ __all__ = [
     "plan_crossing",
     "simulate",
 ]
+
+#: ``Vehicle``: the former name of :class:`IndependentAxleVehicle` (DeprecationWarning).
+__getattr__ = deprecated_aliases(
+    __name__, {"Vehicle": ("vbi_env.core.IndependentAxleVehicle", IndependentAxleVehicle)}
+)

@@ -123,7 +123,7 @@ def _plan(
             a = min(max(a, (min_speed - v0) / h), (max_speed - v0) / h)
             achieved[b] = a
             accel_out[b, j] = a
-            # the exit search of the sub-interval (RigidControlTask._schedule)
+            # the exit search of the sub-interval (vbi_env.envs.sub_intervals._schedule)
             t_stop = -v0 / a if a < 0 else np.inf
             reach = x0 + max(v0, v0 + a * h) * h
             if exit_step[b] == never and reach >= exit_position - 1e-6:

@@ -34,7 +34,7 @@ from vbi_env.config import ConfigError, SolverConfig
 from vbi_env.core.bridge import Bridge, hermite_shape
 from vbi_env.core.constants import GRAVITY
 from vbi_env.core.kernels import model_arrays
-from vbi_env.core.vehicle import Vehicle
+from vbi_env.core.vehicle import IndependentAxleVehicle, RigidBodyVehicle
 
 __all__ = [
     "CoupledModel",
@@ -135,7 +135,7 @@ class CoupledModel:
     ----------
     bridge : Bridge
         The meshed deck.
-    vehicle : Vehicle or RigidBodyVehicle
+    vehicle : IndependentAxleVehicle or RigidBodyVehicle
         The vehicle.
     solver : SolverConfig
         Time step ``dt`` (s), integrator, retained modes or modal cutoff (Hz), static
@@ -152,7 +152,13 @@ class CoupledModel:
         bridge mode.
     """
 
-    def __init__(self, bridge: Bridge, vehicle: Vehicle, solver: SolverConfig, monitor=None):
+    def __init__(
+        self,
+        bridge: Bridge,
+        vehicle: IndependentAxleVehicle | RigidBodyVehicle,
+        solver: SolverConfig,
+        monitor=None,
+    ):
         self.bridge = bridge
         self.vehicle = vehicle
         self.solver = solver

@@ -31,7 +31,7 @@ from vbi_env.core.bridge import Bridge
 from vbi_env.core.model import CoupledModel, check_time_step
 from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.road import RoadModel
-from vbi_env.core.vehicle import RigidBodyVehicle, Vehicle, build_vehicle
+from vbi_env.core.vehicle import IndependentAxleVehicle, RigidBodyVehicle, build_vehicle
 
 __all__ = [
     "MAX_ROAD_TABLE_BYTES",
@@ -59,7 +59,7 @@ def _bridge(cfg: BridgeConfig) -> Bridge:
 
 
 @lru_cache(maxsize=32)
-def _vehicle(cfg: VehicleConfig) -> Vehicle | RigidBodyVehicle:
+def _vehicle(cfg: VehicleConfig) -> IndependentAxleVehicle | RigidBodyVehicle:
     return build_vehicle(cfg)
 
 
@@ -78,7 +78,7 @@ def build_model(bridge=None, vehicle=None, solver=None, monitor=None) -> Coupled
 
     Parameters
     ----------
-    bridge, vehicle : config, preset name, dict, Bridge/Vehicle or None
+    bridge, vehicle : config, preset name, dict, a built Bridge or vehicle, or None
         The bridge and the vehicle (None: the paper's bridge and truck).
     solver : SolverConfig, dict or None
         Time step and solver options (:class:`vbi_env.config.SolverConfig`).
@@ -91,7 +91,7 @@ def build_model(bridge=None, vehicle=None, solver=None, monitor=None) -> Coupled
         The discretised model, shared by every caller asking for the same configs.
     """
     bcfg = bridge.config if isinstance(bridge, Bridge) else BridgeConfig.coerce(bridge)
-    if isinstance(vehicle, Vehicle | RigidBodyVehicle):
+    if isinstance(vehicle, IndependentAxleVehicle | RigidBodyVehicle):
         vcfg = vehicle.config
     else:
         vcfg = coerce_vehicle(vehicle)

@@ -18,7 +18,7 @@ import numpy as np
 from vbi_env.core.bridge import Bridge
 from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.road import RoadProfile
-from vbi_env.core.vehicle import Vehicle
+from vbi_env.core.vehicle import IndependentAxleVehicle
 
 __all__ = ["ReferenceResult", "reference_crossing"]
 
@@ -40,7 +40,7 @@ class ReferenceResult:
 
 def reference_crossing(
     bridge: Bridge,
-    vehicle: Vehicle,
+    vehicle: IndependentAxleVehicle,
     profile: RoadProfile | None,
     speed: float,
     *,
@@ -67,7 +67,7 @@ def reference_crossing(
 
 def _reference_crossing(
     bridge: Bridge,
-    vehicle: Vehicle,
+    vehicle: IndependentAxleVehicle,
     profile: RoadProfile | None,
     speed: float,
     dt: float,

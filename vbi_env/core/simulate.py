@@ -289,7 +289,7 @@ def simulate(
     ----------
     bridge, vehicle, road
         Preset name, dict or config (defaults: the paper's bridge, truck and a smooth road);
-        a built :class:`~vbi_env.core.Bridge`, :class:`~vbi_env.core.Vehicle` or
+        a built :class:`~vbi_env.core.Bridge`, :class:`~vbi_env.core.IndependentAxleVehicle` or
         :class:`~vbi_env.core.RoadModel` too. ``vehicle`` may be a platoon, several
         independent-axle vehicles in one lane at one speed: ``{"vehicles": [v1, v2, ...],
         "headway": [h1, ...]}`` with the gaps h (m) from the rear axle of each vehicle to the

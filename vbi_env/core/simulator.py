@@ -106,6 +106,11 @@ class Simulator:
         """(B,) simulated time of each crossing (s)."""
         return self.step * self.model.dt
 
+    @property
+    def logic_control(self) -> bool:
+        """Whether axles enter the deck by the logic-control rule (``solver.initial_state``)."""
+        return self.model.solver.initial_state == "logic-control"
+
     # ------------------------------------------------------------------ reset
     def reset(
         self,
@@ -331,19 +336,3 @@ class Simulator:
     def modal_coordinates(self) -> np.ndarray:
         """(B, K) bridge modal coordinates q (the deck's shape is ``shapes @ q``), a copy."""
         return self.s[:, self.model.iq].copy()
-
-    # ------------------------------------------------------------------ kept for old callers
-    @property
-    def unilateral(self) -> bool:
-        """Whether a wheel may leave the road (``solver.contact == "unilateral"``)."""
-        return self.model.solver.contact == "unilateral"
-
-    @property
-    def logic_control(self) -> bool:
-        """Whether axles enter the deck by the logic-control rule (``solver.initial_state``)."""
-        return self.model.solver.initial_state == "logic-control"
-
-    @property
-    def integrator(self) -> str:
-        """``solver.integrator``: ``"newmark"`` or ``"rk-merson"``."""
-        return self.model.solver.integrator

@@ -1,10 +1,13 @@
-"""The n-axle vehicle: independent two-mass axles (paper Fig. 2, Eqs. 1-2, Table 2).
+"""The vehicles: independent two-mass axles (paper Fig. 2, Eqs. 1-2, Table 2) and rigid bodies.
 
 Vertical coordinates are measured upward from static equilibrium, so gravity appears only as
 the static axle loads W_i = (m1_i + m2_i) g carried by the deck. Each axle contributes a body
 DOF (sprung mass m1 on the suspension k1, d1) and, unless it is a degenerate sprung mass, an
 axle DOF (unsprung mass m2 on the tyre k2, d2). The "contact element" of an axle is its tyre,
-or for a degenerate axle its suspension, bearing on the road/deck contact point.
+or for a degenerate axle its suspension, bearing on the road/deck contact point
+(:class:`IndependentAxleVehicle`). :class:`RigidBodyVehicle` is the pitch-plane half-truck of
+rigid bodies (docs/model.md §6). ``Vehicle``, the former name of
+:class:`IndependentAxleVehicle`, is kept with a ``DeprecationWarning``.
 """
 
 from __future__ import annotations
@@ -15,14 +18,18 @@ import scipy.linalg
 from vbi_env.config import RigidVehicleConfig, VehicleConfig, coerce_vehicle
 from vbi_env.core.actuator import LongitudinalActuator
 from vbi_env.core.constants import GRAVITY
+from vbi_env.errors import deprecated_aliases
 
-__all__ = ["GRAVITY", "RigidBodyVehicle", "Vehicle", "build_vehicle"]
+__all__ = ["GRAVITY", "IndependentAxleVehicle", "RigidBodyVehicle", "build_vehicle"]
 
 
-class Vehicle:
+class IndependentAxleVehicle:
     """Matrices and loads of an n-axle vehicle of independent axles (SI units).
 
-    Built with :func:`build_vehicle`; docs/model.md §2.
+    Each axle is a sprung body mass on its suspension over an unsprung axle mass on its tyre
+    (two DOFs, bounce only; one for a degenerate sprung mass), independent of the other axles
+    but for the load transfer of a longitudinal acceleration; no pitch (the rigid-body vehicle
+    is :class:`RigidBodyVehicle`). Built with :func:`build_vehicle`; docs/model.md §2.
 
     Parameters
     ----------
@@ -168,7 +175,7 @@ class Vehicle:
     def __repr__(self) -> str:
         """Return the name, axle count, mass (t) and axle offsets (m)."""
         return (
-            f"Vehicle({self.config.name!r}, {self.n_axles} axles, "
+            f"IndependentAxleVehicle({self.config.name!r}, {self.n_axles} axles, "
             f"{self.total_mass / 1000:.3g} t, offsets={self.axle_offsets.tolist()})"
         )
 
@@ -582,19 +589,19 @@ sequence of float
         )
 
 
-def build_vehicle(config=None) -> Vehicle | RigidBodyVehicle:
+def build_vehicle(config=None) -> IndependentAxleVehicle | RigidBodyVehicle:
     """Build a vehicle from a preset name, a dict or a config object.
 
     Parameters
     ----------
-    config : str, dict, VehicleConfig, RigidVehicleConfig, Vehicle, RigidBodyVehicle or None
+    config : str, dict, VehicleConfig, RigidVehicleConfig, a built vehicle or None
         A table with a ``body`` key (or such a preset) is a rigid-body vehicle
         (docs/model.md §6); anything else independent axles (§2); None is the paper's truck.
         A built vehicle is returned as it is. Keys and SI units: ``docs/envs.md``.
 
     Returns
     -------
-    Vehicle or RigidBodyVehicle
+    IndependentAxleVehicle or RigidBodyVehicle
         Both offer ``natural_frequencies()`` (Hz, ascending, rigid road, undamped) and
         ``static_axle_loads`` (N, front to rear, including the axle masses).
 
@@ -604,9 +611,15 @@ def build_vehicle(config=None) -> Vehicle | RigidBodyVehicle:
         If a key is unknown or a value is not allowed (the message names the key, the value
         and what is allowed).
     """
-    if isinstance(config, Vehicle | RigidBodyVehicle):
+    if isinstance(config, IndependentAxleVehicle | RigidBodyVehicle):
         return config
     cfg = coerce_vehicle(config)
     if isinstance(cfg, RigidVehicleConfig):
         return RigidBodyVehicle.from_config(cfg)
-    return Vehicle(cfg)
+    return IndependentAxleVehicle(cfg)
+
+
+#: ``Vehicle``: the former name of :class:`IndependentAxleVehicle` (DeprecationWarning).
+__getattr__ = deprecated_aliases(
+    __name__, {"Vehicle": ("vbi_env.core.vehicle.IndependentAxleVehicle", IndependentAxleVehicle)}
+)

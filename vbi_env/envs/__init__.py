@@ -1,14 +1,14 @@
 """Gymnasium environments over the batched simulation core (docs/model.md §9).
 
 ``vbi/Crossing-v0`` (fixed speed), ``vbi/SpeedControl-v0`` (acceleration command) and
-``vbi/Braking-v0`` (braking effort), the frozen v0 suite (:data:`ENV_IDS`), and the v1 control
+``vbi/Braking-v0`` (braking effort), the frozen v0 suite (:data:`V0_IDS`), and the v1 control
 tasks ``vbi/SpeedControl-v1`` and ``vbi/Braking-v1`` (:data:`V1_IDS`: a rigid-body truck driven
 through its actuator, road class, payload and initial speed varied per episode), each with a
 native numpy-batched vector env (``gymnasium.make_vec(...,
 vectorization_mode="vector_entry_point")``) and an SB3 adapter
 (:func:`vbi_env.envs.sb3.make_sb3_vec_env`). ``import vbi_env`` registers the ids.
 
-Modules, one job each: :mod:`~vbi_env.envs.spec` (the ids and their properties, registration),
+Modules, one job each: :mod:`~vbi_env.envs.spec` (the ids and their definitions, registration),
 :mod:`~vbi_env.envs.config` (each id's keys), :mod:`~vbi_env.envs.observation` (layout,
 scales), :mod:`~vbi_env.envs.actions` (action map and checks), :mod:`~vbi_env.envs.rewards`
 (reward terms), :mod:`~vbi_env.envs.task` (the batched scheduler),
@@ -17,9 +17,9 @@ scales), :mod:`~vbi_env.envs.actions` (action map and checks), :mod:`~vbi_env.en
 :mod:`~vbi_env.envs.sb3`, :mod:`~vbi_env.envs.render`, and one module per id with its task's
 hooks and env classes (:mod:`~vbi_env.envs.crossing`, :mod:`~vbi_env.envs.speed_control`,
 :mod:`~vbi_env.envs.braking`). The v1 ids: :mod:`~vbi_env.envs.config_v1` (keys),
-:mod:`~vbi_env.envs.lanes` (one simulator per payload level of
-:mod:`~vbi_env.config.payload`), :mod:`~vbi_env.envs.rigid_task` (the scheduler through the
-actuator),
+:mod:`~vbi_env.envs.payload_simulators` (one simulator per payload level of
+:mod:`~vbi_env.config.payload`), :mod:`~vbi_env.envs.actuator_task` (the scheduler through the
+actuator), :mod:`~vbi_env.envs.sub_intervals` (its actuator sub-intervals),
 :mod:`~vbi_env.envs.observation_v1`, :mod:`~vbi_env.envs.rewards_v1`,
 :mod:`~vbi_env.envs.speed_control_v1` and :mod:`~vbi_env.envs.braking_v1`.
 
@@ -33,27 +33,39 @@ from __future__ import annotations
 from vbi_env.envs.actions import CONTROL_KINDS, ActionMap
 from vbi_env.envs.observation import SPEED_SCALE, ObservationLayout
 from vbi_env.envs.spec import (
-    CONTROL_IDS,
-    ENV_IDS,
-    ENV_SPECS,
+    ENV_DEFINITIONS,
+    V0_CONTROL_IDS,
+    V0_IDS,
     V1_IDS,
-    EnvSpec,
-    env_spec,
+    EnvDefinition,
+    env_definition,
     register_envs,
 )
 from vbi_env.envs.task import CrossingGeometry
+from vbi_env.errors import deprecated_aliases
 
 __all__ = [
-    "CONTROL_IDS",
     "CONTROL_KINDS",
-    "ENV_IDS",
-    "ENV_SPECS",
+    "ENV_DEFINITIONS",
     "SPEED_SCALE",
+    "V0_CONTROL_IDS",
+    "V0_IDS",
     "V1_IDS",
     "ActionMap",
     "CrossingGeometry",
-    "EnvSpec",
+    "EnvDefinition",
     "ObservationLayout",
-    "env_spec",
+    "env_definition",
     "register_envs",
 ]
+
+#: The former names (DeprecationWarning).
+__getattr__ = deprecated_aliases(
+    __name__,
+    {
+        "ENV_IDS": ("vbi_env.envs.V0_IDS", V0_IDS),
+        "ENV_SPECS": ("vbi_env.envs.ENV_DEFINITIONS", ENV_DEFINITIONS),
+        "EnvSpec": ("vbi_env.envs.EnvDefinition", EnvDefinition),
+        "env_spec": ("vbi_env.envs.env_definition", env_definition),
+    },
+)

@@ -8,9 +8,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import VectorEnv
 
+from vbi_env.envs.actuator_task import ActuatorControlTask
 from vbi_env.envs.config_v1 import BrakingV1Config
 from vbi_env.envs.rewards import speed_at_position
-from vbi_env.envs.rigid_task import RigidControlTask
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.vector import VBIVectorEnv
 from vbi_env.errors import ConfigError
@@ -18,11 +18,11 @@ from vbi_env.errors import ConfigError
 __all__ = ["BrakingV1Env", "BrakingV1Task", "BrakingV1VectorEnv"]
 
 
-class BrakingV1Task(RigidControlTask):
+class BrakingV1Task(ActuatorControlTask):
     """The v1 scheduler plus the target-speed penalty."""
 
     config_class = BrakingV1Config
-    reward_names: ClassVar[tuple[str, ...]] = (*RigidControlTask.reward_names, "target")
+    reward_names: ClassVar[tuple[str, ...]] = (*ActuatorControlTask.reward_names, "target")
 
     def __init__(self, config, batch):
         super().__init__(config, batch)

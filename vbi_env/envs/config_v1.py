@@ -98,7 +98,7 @@ def _check_payload(path: str, value: Any) -> PayloadConfig | None:
 
 
 @dataclass(frozen=True, kw_only=True)
-class _RigidControlConfig(CrossingConfig):
+class _ActuatorControlConfig(CrossingConfig):
     """Keys shared by the v1 control tasks."""
 
     controlled: ClassVar[bool] = True
@@ -277,7 +277,7 @@ class _RigidControlConfig(CrossingConfig):
 
 
 @dataclass(frozen=True, kw_only=True)
-class SpeedControlV1Config(_RigidControlConfig):
+class SpeedControlV1Config(_ActuatorControlConfig):
     """``vbi/SpeedControl-v1``: a requested acceleration through the truck's actuator."""
 
     env_id: ClassVar[str] = "vbi/SpeedControl-v1"
@@ -286,13 +286,13 @@ class SpeedControlV1Config(_RigidControlConfig):
         CrossingConfig, "approach_length", default=50.0, dataclass_default=False
     )
     initial_speed_range: tuple[float, float] = inherit(
-        _RigidControlConfig, "initial_speed_range", default=[8.0, 16.0], dataclass_default=False
+        _ActuatorControlConfig, "initial_speed_range", default=[8.0, 16.0], dataclass_default=False
     )
     max_acceleration: float = inherit(
-        _RigidControlConfig, "max_acceleration", default=1.5, dataclass_default=False
+        _ActuatorControlConfig, "max_acceleration", default=1.5, dataclass_default=False
     )
     max_deceleration: float = inherit(
-        _RigidControlConfig, "max_deceleration", default=3.0, dataclass_default=False
+        _ActuatorControlConfig, "max_deceleration", default=3.0, dataclass_default=False
     )
     speed_limit: float = param(
         50.0 / 3.6,
@@ -312,7 +312,7 @@ class SpeedControlV1Config(_RigidControlConfig):
 
 
 @dataclass(frozen=True, kw_only=True)
-class BrakingV1Config(_RigidControlConfig):
+class BrakingV1Config(_ActuatorControlConfig):
     """``vbi/Braking-v1``: brake a fast truck to a target speed by a point, through its actuator."""
 
     env_id: ClassVar[str] = "vbi/Braking-v1"
@@ -321,13 +321,13 @@ class BrakingV1Config(_RigidControlConfig):
         CrossingConfig, "approach_length", default=30.0, dataclass_default=False
     )
     initial_speed_range: tuple[float, float] = inherit(
-        _RigidControlConfig, "initial_speed_range", default=[18.0, 24.0], dataclass_default=False
+        _ActuatorControlConfig, "initial_speed_range", default=[18.0, 24.0], dataclass_default=False
     )
     max_acceleration: float = inherit(
-        _RigidControlConfig, "max_acceleration", default=1.0, dataclass_default=False
+        _ActuatorControlConfig, "max_acceleration", default=1.0, dataclass_default=False
     )
     max_deceleration: float = inherit(
-        _RigidControlConfig, "max_deceleration", default=5.0, dataclass_default=False
+        _ActuatorControlConfig, "max_deceleration", default=5.0, dataclass_default=False
     )
     target_speed: float = inherit(BrakingConfig, "target_speed", dataclass_default=False)
     target_position: float | None = inherit(

@@ -27,8 +27,9 @@ class NumericalGuard:
 
     Parameters
     ----------
-    sim : vbi_env.core.Simulator
-        The batched simulator of the task.
+    sim : vbi_env.core.Simulator or vbi_env.envs.payload_simulators.PayloadSimulators
+        The batched simulator of the task, or the v1 task's simulators (one per payload
+        level, read as one batch).
     n_obs : int
         Size of one observation row.
     """

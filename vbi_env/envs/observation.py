@@ -194,7 +194,7 @@ def vehicle_dof_names(vehicle) -> list[str]:
 
     Parameters
     ----------
-    vehicle : vbi_env.core.Vehicle or vbi_env.core.RigidBodyVehicle
+    vehicle : vbi_env.core.IndependentAxleVehicle or vbi_env.core.RigidBodyVehicle
         The core's vehicle.
 
     Returns

@@ -170,13 +170,13 @@ def onboard_layout(model) -> ObservationLayout:
     )
 
 
-def onboard_state(lanes, acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def onboard_state(simulators, acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return what the truck's sensors read now: body accelerations and pitch rates.
 
     Parameters
     ----------
-    lanes : vbi_env.envs.lanes.PayloadLanes
-        The episodes' simulators.
+    simulators : vbi_env.envs.payload_simulators.PayloadSimulators
+        The episodes' simulators, one per payload level.
     acceleration : numpy.ndarray
         (B,) longitudinal acceleration held now (m/s^2): its pitch moment acts on the body.
 
@@ -188,14 +188,14 @@ def onboard_state(lanes, acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarr
     pitch_rate : numpy.ndarray
         (B, n_bodies) pitch rate of each body (rad/s, nose up positive).
     """
-    B = lanes.batch
-    first = lanes.models[0].vehicle
+    B = simulators.batch
+    first = simulators.models[0].vehicle
     n = first.n_axles
     n_pitch = first.n_dofs - n - 1
     body = np.zeros((B, n))
     pitch = np.zeros((B, n_pitch))
-    for k, sim, rows in lanes.groups():
-        m = lanes.models[k]
+    for k, sim, rows in simulators.groups():
+        m = simulators.models[k]
         v = m.vehicle
         s = sim.s[rows]
         fv = v.known_forces(np.zeros(rows.size), acceleration[rows])

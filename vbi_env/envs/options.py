@@ -69,7 +69,7 @@ def reset_pins(
         reset row or a sequence of one per sub-env (``batch`` entries). None: not pinned.
     rows : numpy.ndarray
         The sub-envs being reset.
-    config : vbi_env.envs.config_v1._RigidControlConfig
+    config : vbi_env.envs.config_v1._ActuatorControlConfig
         The env's config (the payload levels and speed bounds).
     batch : int
         Number of sub-envs.

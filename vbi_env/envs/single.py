@@ -16,7 +16,7 @@ import numpy as np
 
 from vbi_env.envs.options import check_options, check_render_mode
 from vbi_env.envs.render import HumanViewer, Renderer
-from vbi_env.envs.task import BatchedTask, TaskViews
+from vbi_env.envs.task import BatchedTask, PolicyAttributes
 
 __all__ = ["VBIEnv", "scalar_info"]
 
@@ -32,7 +32,7 @@ def scalar_info(info: dict[str, np.ndarray], row: int = 0) -> dict[str, Any]:
     return out
 
 
-class VBIEnv(TaskViews, gym.Env):
+class VBIEnv(PolicyAttributes, gym.Env):
     """Base of the single environments: one episode on a batch-1 :class:`BatchedTask`.
 
     Each id's class names ``gymnasium.Env`` among its direct bases too (``class

@@ -1,21 +1,25 @@
-"""The environment ids and their properties, stated once; everything else derives from here.
+"""The environment ids and their definitions, stated once; everything else derives from here.
 
-Each id has one :class:`EnvSpec`: its config class (which names the id and its keys), the
+Each id has one :class:`EnvDefinition`: its config class (which names the id and its keys), the
 kind of control its action exerts (:data:`~vbi_env.envs.actions.CONTROL_KINDS`) and the
-single and vector entry points that Gymnasium loads. :func:`register_envs` registers
-:data:`ENV_SPECS` with Gymnasium (``import vbi_env`` calls it).
+single and vector entry points that Gymnasium loads. (Gymnasium's own
+``gymnasium.envs.registration.EnvSpec``, an env's ``env.spec``, is what Gymnasium registered
+from it.) :func:`register_envs` registers every id of :data:`ENV_DEFINITIONS` with Gymnasium
+(``import vbi_env`` calls it).
 
->>> from vbi_env.envs.spec import ENV_IDS, env_spec
->>> ENV_IDS
+>>> from vbi_env.envs.spec import V0_IDS, V1_IDS, env_definition
+>>> V0_IDS
 ('vbi/Crossing-v0', 'vbi/SpeedControl-v0', 'vbi/Braking-v0')
 >>> V1_IDS
 ('vbi/SpeedControl-v1', 'vbi/Braking-v1')
->>> env_spec("vbi/Braking-v0").control
+>>> env_definition("vbi/Braking-v0").control
 'braking'
 
-:data:`ENV_IDS` and :data:`CONTROL_IDS` are the frozen v0 suite (the v0 benchmark and its
+:data:`V0_IDS` and :data:`V0_CONTROL_IDS` are the frozen v0 suite (the v0 benchmark and its
 table enumerate them); :data:`V1_IDS` are the v1 control tasks (rigid-body trucks through their
-actuator, docs/model.md §9); :data:`ENV_SPECS` holds every id, v0 and v1, and registers them.
+actuator, docs/model.md §9); :data:`ENV_DEFINITIONS` holds every id, v0 and v1, and registers
+them. Former names, kept with a ``DeprecationWarning``: ``ENV_IDS`` (:data:`V0_IDS`),
+``ENV_SPECS``, ``EnvSpec``, ``env_spec``.
 """
 
 from __future__ import annotations
@@ -27,23 +31,24 @@ import gymnasium
 from vbi_env.envs.actions import CONTROL_KINDS
 from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
 from vbi_env.envs.config_v1 import BrakingV1Config, SpeedControlV1Config
+from vbi_env.errors import deprecated_aliases
 
 __all__ = [
     "BRAKING_ID",
-    "CONTROL_IDS",
     "CROSSING_ID",
-    "ENV_IDS",
-    "ENV_SPECS",
+    "ENV_DEFINITIONS",
     "SPEED_CONTROL_ID",
+    "V0_CONTROL_IDS",
+    "V0_IDS",
     "V1_IDS",
-    "EnvSpec",
-    "env_spec",
+    "EnvDefinition",
+    "env_definition",
     "register_envs",
 ]
 
 
 @dataclasses.dataclass(frozen=True)
-class EnvSpec:
+class EnvDefinition:
     """What defines one environment id.
 
     Parameters
@@ -102,28 +107,30 @@ class EnvSpec:
 
 
 #: Every environment id, in the order of the docs.
-ENV_SPECS: dict[str, EnvSpec] = {
+ENV_DEFINITIONS: dict[str, EnvDefinition] = {
     s.id: s
     for s in (
-        EnvSpec(
+        EnvDefinition(
             CrossingConfig, "none", "vbi_env.envs.crossing", "CrossingEnv", "CrossingVectorEnv"
         ),
-        EnvSpec(
+        EnvDefinition(
             SpeedControlConfig,
             "acceleration",
             "vbi_env.envs.speed_control",
             "SpeedControlEnv",
             "SpeedControlVectorEnv",
         ),
-        EnvSpec(BrakingConfig, "braking", "vbi_env.envs.braking", "BrakingEnv", "BrakingVectorEnv"),
-        EnvSpec(
+        EnvDefinition(
+            BrakingConfig, "braking", "vbi_env.envs.braking", "BrakingEnv", "BrakingVectorEnv"
+        ),
+        EnvDefinition(
             SpeedControlV1Config,
             "actuator",
             "vbi_env.envs.speed_control_v1",
             "SpeedControlV1Env",
             "SpeedControlV1VectorEnv",
         ),
-        EnvSpec(
+        EnvDefinition(
             BrakingV1Config,
             "actuator",
             "vbi_env.envs.braking_v1",
@@ -136,7 +143,7 @@ ENV_SPECS: dict[str, EnvSpec] = {
 #: The v1 control tasks (rigid-body trucks through their actuator), in order.
 V1_IDS: tuple[str, ...] = (SpeedControlV1Config.env_id, BrakingV1Config.env_id)
 #: The v0 ids (the frozen suite), in order.
-ENV_IDS: tuple[str, ...] = tuple(i for i in ENV_SPECS if i not in V1_IDS)
+V0_IDS: tuple[str, ...] = tuple(i for i in ENV_DEFINITIONS if i not in V1_IDS)
 #: The id of the fixed-speed crossing.
 CROSSING_ID: str = CrossingConfig.env_id
 #: The id of the speed-control task.
@@ -144,20 +151,20 @@ SPEED_CONTROL_ID: str = SpeedControlConfig.env_id
 #: The id of the braking task.
 BRAKING_ID: str = BrakingConfig.env_id
 #: The v0 ids whose action changes the truck's speed.
-CONTROL_IDS: tuple[str, ...] = tuple(i for i in ENV_IDS if ENV_SPECS[i].controlled)
+V0_CONTROL_IDS: tuple[str, ...] = tuple(i for i in V0_IDS if ENV_DEFINITIONS[i].controlled)
 
 
-def env_spec(env_id: str) -> EnvSpec:
-    """Return the :class:`EnvSpec` of ``env_id``.
+def env_definition(env_id: str) -> EnvDefinition:
+    """Return the :class:`EnvDefinition` of ``env_id``.
 
     Parameters
     ----------
     env_id : str
-        A vbi_env id, a key of :data:`ENV_SPECS` (e.g. ``"vbi/Crossing-v0"``).
+        A vbi_env id, a key of :data:`ENV_DEFINITIONS` (e.g. ``"vbi/Crossing-v0"``).
 
     Returns
     -------
-    EnvSpec
+    EnvDefinition
         The id's config class, control kind and env classes.
 
     Raises
@@ -166,18 +173,30 @@ def env_spec(env_id: str) -> EnvSpec:
         If ``env_id`` is not a vbi_env id (the message names the valid ids).
     """
     try:
-        return ENV_SPECS[env_id]
+        return ENV_DEFINITIONS[env_id]
     except (KeyError, TypeError):
         raise ValueError(
-            f"env id {env_id!r} is not a vbi_env id: valid ids are {', '.join(ENV_SPECS)}"
+            f"env id {env_id!r} is not a vbi_env id: valid ids are {', '.join(ENV_DEFINITIONS)}"
         ) from None
 
 
 def register_envs() -> None:
     """Register every id with Gymnasium; ids already registered are left alone (idempotent)."""
-    for env_id, s in ENV_SPECS.items():
+    for env_id, s in ENV_DEFINITIONS.items():
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(
             id=env_id, entry_point=s.entry_point, vector_entry_point=s.vector_entry_point
         )
+
+
+#: The former names (DeprecationWarning): the v0 ids and the id definitions.
+__getattr__ = deprecated_aliases(
+    __name__,
+    {
+        "ENV_IDS": ("vbi_env.envs.spec.V0_IDS", V0_IDS),
+        "ENV_SPECS": ("vbi_env.envs.spec.ENV_DEFINITIONS", ENV_DEFINITIONS),
+        "EnvSpec": ("vbi_env.envs.spec.EnvDefinition", EnvDefinition),
+        "env_spec": ("vbi_env.envs.spec.env_definition", env_definition),
+    },
+)

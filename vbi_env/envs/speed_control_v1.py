@@ -7,20 +7,20 @@ from typing import ClassVar
 import gymnasium as gym
 from gymnasium.vector import VectorEnv
 
+from vbi_env.envs.actuator_task import ActuatorControlTask
 from vbi_env.envs.config_v1 import SpeedControlV1Config
 from vbi_env.envs.rewards import speed_excess_integral
-from vbi_env.envs.rigid_task import RigidControlTask
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.vector import VBIVectorEnv
 
 __all__ = ["SpeedControlV1Env", "SpeedControlV1Task", "SpeedControlV1VectorEnv"]
 
 
-class SpeedControlV1Task(RigidControlTask):
+class SpeedControlV1Task(ActuatorControlTask):
     """The v1 scheduler plus the speed-limit penalty."""
 
     config_class = SpeedControlV1Config
-    reward_names: ClassVar[tuple[str, ...]] = (*RigidControlTask.reward_names, "speed_limit")
+    reward_names: ClassVar[tuple[str, ...]] = (*ActuatorControlTask.reward_names, "speed_limit")
 
     def observe_sub_interval(self, record, moved, x0, x1, v0, v1, a, duration):
         """Integrate the speed's excess over the limit (m) over the sub-interval."""

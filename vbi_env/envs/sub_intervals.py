@@ -50,7 +50,7 @@ def _actuate(task, live: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
     """Advance the actuators of ``live`` rows by h (s); return the held accelerations (B,)."""
     c = task.config
     a = np.zeros(task.batch)
-    for k, _, rows in task.lanes.groups(np.flatnonzero(live)):
+    for k, _, rows in task.simulators.groups(np.flatnonzero(live)):
         act = task.actuators[k]
         state = ActuatorState(
             command=task.command[rows],
@@ -127,7 +127,7 @@ def _plan_compiled(task, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
     steps = np.zeros((B, n_sub), dtype=np.int64)
     xs, vs = np.zeros((B, n_sub + 1)), np.zeros((B, n_sub + 1))
     x, v, k = x.astype(float), v.astype(float), k.astype(np.int64)
-    constants = task.actuator_constants[:, task.lanes.lane]
+    constants = task.actuator_constants[:, task.simulators.level]
     c = task.config
     ran = actuation.plan_sub_intervals(
         n_sub,

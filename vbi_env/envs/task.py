@@ -47,14 +47,16 @@ from vbi_env.envs.rewards import (
     progress_term,
     time_term,
 )
-from vbi_env.envs.spec import EnvSpec, env_spec
+from vbi_env.envs.spec import EnvDefinition, env_definition
 
 __all__ = [
     "MAX_ADVANCE_STEPS",
     "BatchedTask",
     "ControlTask",
     "CrossingGeometry",
+    "PolicyAttributes",
     "StepOutput",
+    "TaskBase",
 ]
 
 _NEVER = np.iinfo(np.int64).max // 4
@@ -100,11 +102,13 @@ class StepOutput:
     errors: dict[int, str]  # row -> message of the numerical failure
 
 
-class TaskViews:
-    """What policies read of an env, from the task it steps (the single and the vector env).
+class PolicyAttributes:
+    """The attributes a policy reads of an env, forwarded to the task the env steps.
 
-    Through wrappers: ``env.get_wrapper_attr("action_map")`` (or ``env.unwrapped``). In a vector
-    env every sub-env shares them.
+    A base of the single and the vector env: ``action_map``, ``observation_layout``,
+    ``geometry`` and ``decisions_per_episode`` of ``env.task``. Through wrappers:
+    ``env.get_wrapper_attr("action_map")`` (or ``env.unwrapped``); a vector env's sub-envs
+    share them.
     """
 
     task: BatchedTask
@@ -130,13 +134,14 @@ class TaskViews:
         return self.task.decisions_per_episode
 
 
-class TaskFaces:
-    """The spaces, names and action parsing a task shows its envs, from its own attributes.
+class TaskBase:
+    """The base of the task schedulers: what a task shows its envs, from its own attributes.
 
-    Shared by :class:`BatchedTask` (v0) and the v1 scheduler
-    (:class:`~vbi_env.envs.rigid_task.RigidControlTask`), which set ``deck_length``,
-    ``start_position``, ``exit_position`` and ``target_position`` (m), ``action_map``,
-    ``observation_layout``, ``n_obs``, ``guard`` and ``batch``.
+    Geometry, spaces, observation names and scales, doomed rows and action parsing, shared by
+    :class:`BatchedTask` (v0) and :class:`~vbi_env.envs.actuator_task.ActuatorControlTask`
+    (v1), which set ``deck_length``, ``start_position``, ``exit_position`` and
+    ``target_position`` (m), ``action_map``, ``observation_layout``, ``n_obs``, ``guard`` and
+    ``batch``.
     """
 
     deck_length: float
@@ -193,7 +198,7 @@ class TaskFaces:
         return self.action_map.parse(actions, self.batch, "actions")
 
 
-class BatchedTask(TaskFaces):
+class BatchedTask(TaskBase):
     """B episodes of one environment on one batched :class:`~vbi_env.core.Simulator`.
 
     Parameters
@@ -215,14 +220,14 @@ class BatchedTask(TaskFaces):
         self.batch = B = int(batch)
         if B < 1:
             raise ValueError(f"num_envs = {batch!r} is not allowed: must be >= 1")
-        #: the id's properties (control kind, entry points)
-        self.spec: EnvSpec = env_spec(c.env_id)
+        #: the id's definition (control kind, entry points)
+        self.definition: EnvDefinition = env_definition(c.env_id)
         self.model = m = build_model(c.bridge, c.vehicle, c.solver, c.monitor)
         self.road_model = RoadModel(c.road)
         self.dt = m.dt
         self.steps_per_decision = c.steps_per_decision
         self.deck_length = m.bridge.length
-        controlled = self.spec.controlled
+        controlled = self.definition.controlled
         #: the core's plan of the B crossings: steps, road extent, start and exit (checked)
         self.plan: CrossingPlan = plan_crossing(
             m,
@@ -260,7 +265,7 @@ class BatchedTask(TaskFaces):
         self.n_obs = self.observation_layout.size
         self._obs_inv_scale = 1.0 / np.asarray(self.observation_layout.scale)
         #: action u <-> requested acceleration (m/s^2), and the speed bounds
-        self.action_map: ActionMap = ActionMap.of_config(self.spec.control, c)
+        self.action_map: ActionMap = ActionMap.of_config(self.definition.control, c)
         # per-episode bookkeeping (dt-step indices)
         self._tau = np.arange(1, self.steps_per_decision + 1) * self.dt  # step times (s)
         self._no_rows = np.zeros(B, dtype=bool)
@@ -346,7 +351,7 @@ class BatchedTask(TaskFaces):
         )
         self._was_reset = True
         self.guard.check_initial_state(rows)
-        if self.spec.controlled:
+        if self.definition.controlled:
             self.exit_step[rows] = _NEVER
             self.end_step[rows] = _NEVER
         else:
@@ -403,7 +408,7 @@ class BatchedTask(TaskFaces):
     def _schedule(self, x0, v0, k0, accel, frozen) -> np.ndarray:
         """Integrator steps (B,) of this decision: a full interval, or the rest of the episode."""
         m = self.steps_per_decision
-        if self.spec.controlled:
+        if self.definition.controlled:
             # rows whose exit is not yet known and that can reach it within this step
             span = m * self.dt
             reach = x0 + np.maximum(v0, v0 + accel * span) * span

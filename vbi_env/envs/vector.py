@@ -27,13 +27,13 @@ from gymnasium.vector.utils import batch_space
 
 from vbi_env.envs.options import check_options, check_render_mode
 from vbi_env.envs.render import Renderer
-from vbi_env.envs.task import BatchedTask, StepOutput, TaskViews
+from vbi_env.envs.task import BatchedTask, PolicyAttributes, StepOutput
 from vbi_env.errors import fail
 
 __all__ = ["VBIVectorEnv"]
 
 
-class VBIVectorEnv(TaskViews, VectorEnv):
+class VBIVectorEnv(PolicyAttributes, VectorEnv):
     """Base of the native vector envs (see the module docstring).
 
     ``call`` / ``get_attr`` / ``set_attr`` follow Gymnasium's ``SyncVectorEnv`` (a tuple of

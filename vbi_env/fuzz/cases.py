@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from vbi_env.envs import ENV_SPECS
+from vbi_env.envs import ENV_DEFINITIONS
 from vbi_env.fuzz.configs import random_env_kwargs, random_simulate, random_study
 from vbi_env.fuzz.mutations import mutate
 
@@ -25,8 +25,8 @@ __all__ = ["TARGETS", "Case", "cases", "make_case"]
 #: every target, in the order of the round robin of :func:`cases`
 TARGETS: tuple[str, ...] = (
     "simulate",
-    *(f"make:{i}" for i in ENV_SPECS),
-    *(f"make_vec:{i}" for i in ENV_SPECS),
+    *(f"make:{i}" for i in ENV_DEFINITIONS),
+    *(f"make_vec:{i}" for i in ENV_DEFINITIONS),
     "study",
 )
 

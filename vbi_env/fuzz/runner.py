@@ -38,7 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from vbi_env.core import CrossingResult, DtWarning, simulate
-from vbi_env.envs import ENV_SPECS, V1_IDS
+from vbi_env.envs import ENV_DEFINITIONS, V1_IDS
 from vbi_env.fuzz.cases import TARGETS, Case, cases
 from vbi_env.fuzz.configs import small_bridge
 from vbi_env.fuzz.options import check_pins, check_refusal, random_options
@@ -327,7 +327,7 @@ def warm_up() -> None:
         warnings.simplefilter("ignore")
         for backend in ("auto", "numba", "numpy"):
             simulate(small, road="A", seeds=[0, 1], record=(), backend=backend)
-        for env_id in ENV_SPECS:
+        for env_id in ENV_DEFINITIONS:
             kw = {"bridge": small, "road": {"class": "A", "harmonics": 8}, "approach_length": 1.0}
             env = gym.make(env_id, **kw)
             env.reset(seed=0)

@@ -1,6 +1,6 @@
 """The v1 task scheduler: rigid-body trucks driven through their actuator, varied per episode.
 
-:class:`RigidControlTask` runs B episodes of a v1 id (``vbi/SpeedControl-v1``,
+:class:`ActuatorControlTask` runs B episodes of a v1 id (``vbi/SpeedControl-v1``,
 ``vbi/Braking-v1``; docs/model.md §9, v1) with the interface the single and the vector env
 use (:class:`~vbi_env.envs.task.BatchedTask`'s). What differs from v0:
 
@@ -9,7 +9,7 @@ use (:class:`~vbi_env.envs.task.BatchedTask`'s). What differs from v0:
   initial speed (uniform in ``initial_speed_range``) and then its road profile; reset options
   ``road``, ``payload`` and ``initial_speed`` replace the drawn values (the draws are made
   anyway, so the other quantities of a seed do not change). Each payload level has its own
-  coupled model and simulator (:class:`~vbi_env.envs.lanes.PayloadLanes`).
+  coupled model and simulator (:class:`~vbi_env.envs.payload_simulators.PayloadSimulators`).
 - **Actuation.** The action is a requested acceleration (:class:`ActionMap`, kind
   ``"actuator"``) held over the decision interval. Each decision interval is split into
   sub-intervals of ``actuator_interval`` (20 ms by default): the truck's
@@ -34,34 +34,34 @@ from vbi_env.config.payload import vehicle_with_payload
 from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
 from vbi_env.core.plan import check_monitors
 from vbi_env.envs.actions import ActionMap
-from vbi_env.envs.config_v1 import ROAD_CLASSES, _RigidControlConfig
+from vbi_env.envs.config_v1 import ROAD_CLASSES, _ActuatorControlConfig
 from vbi_env.envs.guards import NumericalGuard
-from vbi_env.envs.lanes import PayloadLanes
 from vbi_env.envs.observation import ObservationLayout, static_reference
 from vbi_env.envs.observation_v1 import full_layout, onboard_layout, onboard_state
 from vbi_env.envs.options import OPTION_KEYS, reset_pins
+from vbi_env.envs.payload_simulators import PayloadSimulators
 from vbi_env.envs.rewards import impact_reference, impact_reference_weights
 from vbi_env.envs.rewards_v1 import StepRecord
-from vbi_env.envs.spec import EnvSpec, env_spec
+from vbi_env.envs.spec import EnvDefinition, env_definition
 from vbi_env.envs.sub_intervals import NEVER as _NEVER
 from vbi_env.envs.sub_intervals import actuator_constants, plan_sub_intervals
-from vbi_env.envs.task import StepOutput, TaskFaces
+from vbi_env.envs.task import StepOutput, TaskBase
 
-__all__ = ["RigidControlTask"]
+__all__ = ["ActuatorControlTask"]
 
 
-class RigidControlTask(TaskFaces):
+class ActuatorControlTask(TaskBase):
     """B episodes of a v1 id (see the module docstring).
 
     Parameters
     ----------
-    config : _RigidControlConfig
+    config : _ActuatorControlConfig
         The validated config of the id (:mod:`vbi_env.envs.config_v1`).
     batch : int
         Number of episodes B (>= 1).
     """
 
-    config_class: ClassVar[type[_RigidControlConfig]] = _RigidControlConfig
+    config_class: ClassVar[type[_ActuatorControlConfig]] = _ActuatorControlConfig
     #: names of the reward components (``info["reward_<name>"]``)
     reward_names: ClassVar[tuple[str, ...]] = ("time", "daf", "comfort", "jerk")
     #: the reset options this task takes
@@ -69,12 +69,13 @@ class RigidControlTask(TaskFaces):
     #: where the front axle must reach the target speed (m); None without a target
     target_position: float | None = None
 
-    def __init__(self, config: _RigidControlConfig, batch: int):
+    def __init__(self, config: _ActuatorControlConfig, batch: int):
         self.config = c = config
         self.batch = B = int(batch)
         if B < 1:
             raise ValueError(f"num_envs = {batch!r} is not allowed: must be >= 1")
-        self.spec: EnvSpec = env_spec(c.env_id)
+        #: the id's definition (control kind, entry points)
+        self.definition: EnvDefinition = env_definition(c.env_id)
         payload = c.payload_model
         self.payload_levels = np.array(c.payload_levels)
         vehicles = [
@@ -111,7 +112,8 @@ class RigidControlTask(TaskFaces):
         self.travel_distance = self.plan.travel_distance
         self.crossing_steps = None
         self.check_model(m)
-        self.lanes = PayloadLanes(
+        #: one simulator per payload level; episode i on its level's
+        self.simulators = PayloadSimulators(
             self.models, roughest, B, x_min=self.plan.x_min, x_max=self.plan.x_max
         )
         #: R_S,ref of the complete crossing per payload level and monitor (m): the levels
@@ -152,8 +154,8 @@ class RigidControlTask(TaskFaces):
         self.noise = np.zeros((B, self.n_obs))
         self._rngs: list[np.random.Generator | None] = [None] * B
         self._was_reset = False
-        self.guard = NumericalGuard(self.lanes, self.n_obs)
-        self._lane_guards = [NumericalGuard(sim, self.n_obs) for sim in self.lanes.sims]
+        self.guard = NumericalGuard(self.simulators, self.n_obs)
+        self._level_guards = [NumericalGuard(sim, self.n_obs) for sim in self.simulators.sims]
 
     # ------------------------------------------------------------------ hooks of the ids
     def check_model(self, model) -> None:
@@ -215,29 +217,29 @@ class RigidControlTask(TaskFaces):
         pins = reset_pins(options, rows, self.config, self.batch, ROAD_CLASSES)
         c = self.config
         lo, hi = c.initial_speeds
-        classes, lanes, speeds, profiles = [], [], [], []
+        classes, levels, speeds, profiles = [], [], [], []
         for j, rng in enumerate(rngs):
             road = c.road_classes[int(rng.integers(len(c.road_classes)))]
-            lane = int(rng.integers(len(c.payload_levels)))
+            level = int(rng.integers(len(c.payload_levels)))
             speed = float(rng.uniform(lo, hi))
             road = road if pins["road"][j] is None else pins["road"][j]
-            lane = lane if pins["payload"][j] is None else pins["payload"][j]
+            level = level if pins["payload"][j] is None else pins["payload"][j]
             speed = speed if pins["initial_speed"][j] is None else pins["initial_speed"][j]
             profiles.append(self.road_model_of(road).sample(rng))
             classes.append(road)
-            lanes.append(lane)
+            levels.append(level)
             speeds.append(speed)
         speeds = np.array(speeds)
-        lanes = np.array(lanes, dtype=np.intp)
-        self.lanes.reset(rows, lanes, profiles, self.start_position, speeds)
+        levels = np.array(levels, dtype=np.intp)
+        self.simulators.reset(rows, levels, profiles, self.start_position, speeds)
         self._was_reset = True
         self.guard.check_initial_state(rows)
         self.road_class[rows] = classes
-        self.payload[rows] = self.payload_levels[lanes]
+        self.payload[rows] = self.payload_levels[levels]
         self.exit_step[rows] = _NEVER
         self.end_step[rows] = _NEVER
-        for k, _, sub in self.lanes.groups(rows):
-            st = self.actuators[k].initial_state(self.lanes.sims[k].speed[sub])
+        for k, _, sub in self.simulators.groups(rows):
+            st = self.actuators[k].initial_state(self.simulators.sims[k].speed[sub])
             self.command[sub] = st.command
             self.drive_force[sub] = st.drive_force
             self.brake_force[sub] = st.brake_force
@@ -268,7 +270,7 @@ class RigidControlTask(TaskFaces):
         if not self._was_reset:
             raise gym.error.ResetNeeded("call reset() before step()")
         c = self.config
-        lanes = self.lanes
+        sims = self.simulators
         guard = self.guard
         B = self.batch
         frozen = self._no_rows if frozen is None else np.asarray(frozen, dtype=bool)
@@ -276,14 +278,14 @@ class RigidControlTask(TaskFaces):
         still = frozen | doomed
         request = self.action_map.to_acceleration(values)
         self.requested = np.where(still, self.requested, request)
-        k0 = lanes.step
+        k0 = sims.step
         failed = np.zeros(B, dtype=bool)
         errors: dict[int, str] = {}
         rec = StepRecord.start(B, self.model.n_axles, self.acceleration)
         # the sub-intervals' actuation and kinematics first (the actuator reads the speed only,
         # which follows from the held accelerations), then every sub-interval of the decision
-        # in one piecewise advance per lane: the compiled kernel runs them in one call
-        intervals = plan_sub_intervals(self, still, lanes.x, lanes.speed, k0)
+        # in one piecewise advance per payload level: the compiled kernel runs them in one call
+        intervals = plan_sub_intervals(self, still, sims.x, sims.speed, k0)
         if intervals:
             steps = np.stack([m_row for _, _, _, _, _, m_row in intervals], axis=1)
             accel = np.stack([a for _, _, _, _, a, _ in intervals], axis=1)
@@ -297,7 +299,7 @@ class RigidControlTask(TaskFaces):
         self._draw_noise(moved_rows)
         obs = self.observation()
         guard.fail_overflow(frozen, failed, errors, self.dt)
-        k1 = lanes.step
+        k1 = sims.step
         active = (k1 > k0) & ~failed
         terms = self._reward_terms(rec, k0, k1, active)
         reward = np.zeros(B)
@@ -314,13 +316,13 @@ class RigidControlTask(TaskFaces):
         return StepOutput(obs, reward, terminated, truncated, info, failed, errors)
 
     def _advance(self, steps, accel, failed, errors, rec: StepRecord) -> None:
-        """Advance each row by its sub-intervals' steps (B, n_sub) in its lane.
+        """Advance each row by its sub-intervals' steps (B, n_sub) on its payload level.
 
-        One piecewise call per lane and pattern of steps (rows whose episode ends early have
+        One piecewise call per level and pattern of steps (rows whose episode ends early have
         their own).
         """
         pattern = np.where(np.cumsum(steps == 0, axis=1) > 0, 0, steps)  # after a 0, nothing
-        for k, _, rows in self.lanes.groups(np.flatnonzero(pattern[:, 0] > 0)):
+        for k, _, rows in self.simulators.groups(np.flatnonzero(pattern[:, 0] > 0)):
             if (pattern[rows] == pattern[rows[0]]).all():  # the usual step: one pattern
                 patterns, which = pattern[rows[:1]], np.zeros(rows.size, dtype=np.intp)
             else:
@@ -331,7 +333,7 @@ class RigidControlTask(TaskFaces):
                 if not sub.size:
                     continue
                 whole = sub.size == self.batch
-                resp, done = self._lane_guards[k].advance_piecewise(
+                resp, done = self._level_guards[k].advance_piecewise(
                     seg_steps, accel, None if whole else sub, failed, errors
                 )
                 if resp is not None:
@@ -342,9 +344,9 @@ class RigidControlTask(TaskFaces):
     # ------------------------------------------------------------------ rewards
     def current_im_reference(self) -> np.ndarray:
         """IM_ref (B,) so far, each row against its payload's R_S,ref."""
-        run = self.lanes.gather(lambda s: s.running.dynamic_deflection)
+        run = self.simulators.gather(lambda s: s.running.dynamic_deflection)
         out = np.zeros(self.batch)
-        for k, _, rows in self.lanes.groups():
+        for k, _, rows in self.simulators.groups():
             out[rows] = impact_reference(run[rows], self._impact_weights[k])
         return out
 
@@ -372,36 +374,36 @@ class RigidControlTask(TaskFaces):
     # ------------------------------------------------------------------ outputs
     def running_amplification(self) -> np.ndarray:
         """(B, n_mon) R_D so far / R_S,ref of the row's payload."""
-        run = self.lanes.gather(lambda s: s.running.dynamic_deflection)
-        return run / self.level_reference[self.lanes.lane]
+        run = self.simulators.gather(lambda s: s.running.dynamic_deflection)
+        return run / self.level_reference[self.simulators.level]
 
     def observation(self) -> np.ndarray:
         """(B, n_obs) float32 observation (:mod:`vbi_env.envs.observation_v1`)."""
-        lanes = self.lanes
+        sims = self.simulators
         layout = self.observation_layout
         out = np.empty((self.batch, self.n_obs))
         if self.config.observation == "full":
-            defl = lanes.gather(lambda s: s.deck_state()[0])
-            rate = lanes.gather(lambda s: s.deck_state()[1])
-            z = lanes.gather(lambda s: s.vehicle_state()[0])
-            zd = lanes.gather(lambda s: s.vehicle_state()[1])
+            defl = sims.gather(lambda s: s.deck_state()[0])
+            rate = sims.gather(lambda s: s.deck_state()[1])
+            z = sims.gather(lambda s: s.vehicle_state()[0])
+            zd = sims.gather(lambda s: s.vehicle_state()[1])
             out[:, layout.block("deflection")] = defl
             out[:, layout.block("deflection_rate")] = rate
             out[:, layout.block("vehicle_displacement")] = z
             out[:, layout.block("vehicle_velocity")] = zd
             out[:, layout.block("running_amplification")] = self.running_amplification()
-            mass = np.array([mm.vehicle.total_mass for mm in self.models])[lanes.lane]
+            mass = np.array([mm.vehicle.total_mass for mm in self.models])[sims.level]
             out[:, layout.block("actuator")] = np.stack(
                 [self.command, self.drive_force / mass, self.brake_force / mass], axis=1
             )
             out[:, layout.block("payload")] = self.payload[:, None]
         else:
-            acc, pitch_rate = onboard_state(lanes, self.acceleration)
+            acc, pitch_rate = onboard_state(sims, self.acceleration)
             out[:, layout.block("body_acceleration")] = acc
             out[:, layout.block("pitch_rate")] = pitch_rate
         out[:, layout.block("acceleration")] = self.acceleration[:, None]
-        out[:, layout.position_index] = lanes.x
-        out[:, layout.speed_index] = lanes.speed
+        out[:, layout.position_index] = sims.x
+        out[:, layout.speed_index] = sims.speed
         out *= self._obs_inv_scale
         out += self.noise
         with np.errstate(over="ignore", invalid="ignore"):
@@ -410,26 +412,26 @@ class RigidControlTask(TaskFaces):
 
     def running_daf(self) -> np.ndarray:
         """(B, n_mon) running R_D / R_S; 1.0 while the static response is still zero."""
-        daf = self.lanes.gather(lambda s: s.running.daf("deflection"))
+        daf = self.simulators.gather(lambda s: s.running.daf("deflection"))
         return np.where(np.isnan(daf), 1.0, daf)
 
     def info(self) -> dict[str, np.ndarray]:
         """Return the ``info`` entries (all numeric) as fresh arrays, leading axis B."""
-        lanes = self.lanes
+        sims = self.simulators
         daf = self.running_daf()
-        mass = np.array([mm.vehicle.total_mass for mm in self.models])[lanes.lane]
-        min_contact = lanes.gather(lambda s: s.running.min_contact_force)
+        mass = np.array([mm.vehicle.total_mass for mm in self.models])[sims.level]
+        min_contact = sims.gather(lambda s: s.running.min_contact_force)
         out = {
-            "time": lanes.step * self.dt,
-            "position": lanes.x,
-            "speed": lanes.speed,
+            "time": sims.step * self.dt,
+            "position": sims.x,
+            "speed": sims.speed,
             "daf": daf[:, 0].copy(),
             "im": daf[:, 0] - 1.0,
-            "max_dynamic_deflection": lanes.gather(lambda s: s.running.dynamic_deflection[:, 0]),
-            "max_static_deflection": lanes.gather(lambda s: s.running.static_deflection[:, 0]),
+            "max_dynamic_deflection": sims.gather(lambda s: s.running.dynamic_deflection[:, 0]),
+            "max_static_deflection": sims.gather(lambda s: s.running.static_deflection[:, 0]),
             "lift_off": np.any(min_contact <= 0.0, axis=1),
             "daf_monitors": daf,
-            "max_body_acceleration": lanes.gather(lambda s: s.running.max_body_acceleration),
+            "max_body_acceleration": sims.gather(lambda s: s.running.max_body_acceleration),
             "min_contact_force": min_contact,
             "im_reference": self.current_im_reference(),
             "acceleration": self.acceleration.copy(),
@@ -455,7 +457,7 @@ class RigidControlTask(TaskFaces):
 
     def render_state(self, row: int) -> dict[str, Any]:
         """Return what a frame of episode ``row`` shows."""
-        sim = self.lanes.sims[int(self.lanes.lane[row])]
+        sim = self.simulators.sims[int(self.simulators.level[row])]
         daf = self.running_daf()[row]
         return {
             "modal": sim.modal_coordinates()[row],
