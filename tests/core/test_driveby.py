@@ -19,31 +19,18 @@ import pytest
 
 import vbi_env
 from vbi_env.core import RoadProfile, backends, response
+from vbi_env.core.response import RECORDABLE
 from vbi_env.errors import ConfigError
 from vbi_env.presets import bridge_preset, vehicle_preset
+from vbi_env.study.presets import DRIVEBY_CART
 
 #: the module (``vbi_env.core.simulate`` is also the name of the function)
 simulate_module = importlib.import_module("vbi_env.core.simulate")
 SPAN = "simply-supported"
 L = 22.35  # its length (m), vbi_env/presets.py
 DRIVE_BY = ("vehicle_acceleration", "contact_response")
-#: a light single-axle test cart, the classic drive-by sensor (its mass is 3 % of the span's):
-#: body 1000 kg on 1e5 N/m, axle 100 kg on a 1e6 N/m tyre; 1.52 and 16.7 Hz on a rigid road
-CART = {
-    "axles": [
-        {
-            "body_mass": 1000.0,
-            "axle_mass": 100.0,
-            "suspension_stiffness": 1.0e5,
-            "suspension_damping": 2000.0,
-            "tyre_stiffness": 1.0e6,
-            "tyre_damping": 1000.0,
-        }
-    ],
-    "axle_spacing": [],
-    "engine": None,
-    "cg_height": 0.0,
-}
+#: the drive-by data set's light single-axle cart (1.52 and 16.7 Hz on a rigid road)
+CART = DRIVEBY_CART
 
 
 def run(**kw) -> vbi_env.CrossingResult:
@@ -374,16 +361,7 @@ def test_the_drive_by_records_change_nothing_else_and_cost_nothing_unrequested(m
     """Adding the drive-by records leaves every other field bit for bit as it was; without them
     neither their formulas nor the road under the axles are evaluated (the default record, the
     deck's histories), and the new fields are None."""
-    base = (
-        "deflection",
-        "velocity",
-        "acceleration",
-        "bending_moment",
-        "static_deflection",
-        "contact_force",
-        "vehicle",
-        "position",
-    )
+    base = tuple(name for name in RECORDABLE if name not in DRIVE_BY)
     with_records = run(road="C", seeds=[0, 1], record=(*base, *DRIVE_BY))
     without = run(road="C", seeds=[0, 1], record=base)
     for f in dataclasses.fields(vbi_env.CrossingResult):

@@ -214,14 +214,7 @@ class Simulator:
         NonFiniteStateError
             A crossing's state turned non-finite; nothing changed.
         """
-        if rows is not None:
-            rows = np.unique(np.asarray(rows, dtype=np.intp))
-            if rows.size and (rows[0] < 0 or rows[-1] >= self.batch):
-                raise ValueError(
-                    f"rows = {rows.tolist()!r} is not allowed: indices must be in [0, {self.batch})"
-                )
-            if rows.size == self.batch:
-                rows = None
+        rows = self._rows(rows)
         if m_steps < 1:
             raise ValueError(f"m_steps = {m_steps!r} is not allowed: must be >= 1")
         if self.controlled and accel is not None:
@@ -277,18 +270,22 @@ class Simulator:
                 f"accel has shape {accel.shape}: must be (batch, segments) = "
                 f"({self.batch}, {len(steps)})"
             )
-        if rows is not None:
-            rows = np.unique(np.asarray(rows, dtype=np.intp))
-            if rows.size and (rows[0] < 0 or rows[-1] >= self.batch):
-                raise ValueError(
-                    f"rows = {rows.tolist()!r} is not allowed: indices must be in [0, {self.batch})"
-                )
-            if rows.size == self.batch:
-                rows = None
+        rows = self._rows(rows)
         used = accel if rows is None else accel[rows]
         if not np.isfinite(used).all():
             raise ValueError(f"accel = {used.tolist()!r} is not allowed: must be finite")
         return self.backend.advance_piecewise(self.state, self.roads, steps, accel, rows)
+
+    def _rows(self, rows) -> np.ndarray | None:
+        """Sorted unique row indices (checked), or None for all rows."""
+        if rows is None:
+            return None
+        rows = np.unique(np.asarray(rows, dtype=np.intp))
+        if rows.size and (rows[0] < 0 or rows[-1] >= self.batch):
+            raise ValueError(
+                f"rows = {rows.tolist()!r} is not allowed: indices must be in [0, {self.batch})"
+            )
+        return None if rows.size == self.batch else rows
 
     # ------------------------------------------------------------------ rows the envs manage
     def finite_rows(self, rows=None) -> np.ndarray:

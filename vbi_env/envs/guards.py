@@ -82,21 +82,9 @@ class NumericalGuard:
         changes nothing when it raises); the others go on. Returns the core's response and the
         rows that advanced ((None, rows) when none did).
         """
-        sim = self.sim
-        whole = rows is None  # all rows: no row set for the core to sort and check
-        if whole:
-            rows = np.arange(sim.batch)
-        while rows.size:
-            try:
-                return sim.advance(n, accel=accel, rows=None if whole else rows), rows
-            except NonFiniteStateError as err:
-                whole = False
-                bad = err.crossings if err.crossings.size else rows
-                for i in bad:
-                    errors[int(i)] = f"{type(err).__name__}: {err}"
-                failed[bad] = True
-                rows = rows[~np.isin(rows, bad)]
-        return None, rows
+        return self._guarded(
+            lambda rows: self.sim.advance(n, accel=accel, rows=rows), rows, failed, errors
+        )
 
     def advance_piecewise(self, steps, accel, rows, failed: np.ndarray, errors: dict[int, str]):
         """Advance like :meth:`advance`, by segments of piecewise-constant acceleration.
@@ -104,13 +92,18 @@ class NumericalGuard:
         ``steps`` (n_seg,), ``accel`` (B, n_seg): ``Simulator.advance_piecewise``. A crossing
         that blows up in any segment is marked failed and left where the call started.
         """
-        sim = self.sim
-        whole = rows is None
+        return self._guarded(
+            lambda rows: self.sim.advance_piecewise(steps, accel, rows=rows), rows, failed, errors
+        )
+
+    def _guarded(self, advance, rows, failed: np.ndarray, errors: dict[int, str]):
+        """Call ``advance(rows)`` (None: all rows) until it raises on none of the rows left."""
+        whole = rows is None  # all rows: no row set for the core to sort and check
         if whole:
-            rows = np.arange(sim.batch)
+            rows = np.arange(self.sim.batch)
         while rows.size:
             try:
-                return sim.advance_piecewise(steps, accel, rows=None if whole else rows), rows
+                return advance(None if whole else rows), rows
             except NonFiniteStateError as err:
                 whole = False
                 bad = err.crossings if err.crossings.size else rows
