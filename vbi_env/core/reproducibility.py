@@ -1,6 +1,6 @@
 """How closely the same computation must agree: bit for bit on one machine, to tolerances across.
 
-The policy, written once (docs/validation.md, *Reproducibility policy*, explains it):
+The policy, written once (docs/architecture.md §6 explains it, with the measured spreads):
 
 - **Bit for bit** on one machine, in one environment: repeated calls, a single env against a
   row of a vector env, a resumed study against an uninterrupted one, a chunked run against an
@@ -24,6 +24,7 @@ The policy, written once (docs/validation.md, *Reproducibility policy*, explains
   - **Printed numbers** (documents, tables, CSVs): a printed number matches the recomputed
     value when they differ by at most half a unit of the last printed digit plus
     ``rtol * |value| + atol``; compared as numbers, never as strings.
+  - **rollouts of a learned policy** (a float32 network): ``LEARNED_POLICY_RTOL``.
 
 Why the float64 tolerance is not the machine epsilon: the bridge's generalized eigenproblem
 is solved by LAPACK, whose backward error is about ``eps * lambda_max`` for every eigenvalue,
