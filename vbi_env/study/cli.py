@@ -330,7 +330,42 @@ def _main_driveby(args: argparse.Namespace, usage_error: Callable[[str], int]) -
         workers = None if args.workers is None else _int("workers", args.workers, 1)
         if args.resume and args.out is None:
             return usage_error("--resume needs --out DIR (the folder of the data set to continue)")
-        result = run_driveby(
+        return _run_and_report(
+            run_driveby,
+            config,
+            args,
+            threads,
+            workers,
+            kept="chunk files",
+            written="data set",
+            counts=lambda r: (
+                r.n_crossings,
+                f"{len(r.computed)} chunk(s)",
+                len(r.reused) if r.reused else 0,
+            ),
+        )
+    except ConfigError as err:
+        return usage_error(str(err))
+
+
+def _run_and_report(
+    run: Callable[..., Any],
+    config: Any,
+    args: argparse.Namespace,
+    threads: int,
+    workers: int | None,
+    *,
+    kept: str,
+    written: str,
+    counts: Callable[[Any], tuple[int, str, int]],
+) -> int:
+    """Run a study or a data set with the CLI's options; print its table and a summary line.
+
+    ``counts(result)`` gives the crossings, what was computed (as text) and how much was
+    reused; ``kept`` names what an interrupt leaves behind, ``written`` what the folder holds.
+    """
+    try:
+        result = run(
             config,
             out=args.out,
             resume=args.resume,
@@ -340,18 +375,17 @@ def _main_driveby(args: argparse.Namespace, usage_error: Callable[[str], int]) -
             figures=not args.no_figures,
             threads=threads or None,
         )
-    except ConfigError as err:
-        return usage_error(str(err))
     except KeyboardInterrupt:
         where = f" in {args.out}; continue with --resume" if args.out else ""
-        print(f"\nvbi-study: interrupted; finished chunk files are kept{where}", file=sys.stderr)
+        print(f"\nvbi-study: interrupted; finished {kept} are kept{where}", file=sys.stderr)
         return EXIT_INTERRUPTED
     print(result.table())
-    done = f"{len(result.computed)} chunk(s) computed"
-    if result.reused:
-        done += f", {len(result.reused)} reused from {args.out}"
-    print(f"{result.n_crossings} crossings ({done}) in {result.elapsed:.2f} s", end="")
-    print(f"; data set in {args.out}/" if args.out else " (no --out: nothing written)")
+    crossings, computed, reused = counts(result)
+    done = f"{computed} computed"
+    if reused:
+        done += f", {reused} reused from {args.out}"
+    print(f"{crossings} crossings ({done}) in {result.elapsed:.2f} s", end="")
+    print(f"; {written} in {args.out}/" if args.out else " (no --out: nothing written)")
     return EXIT_OK
 
 
@@ -394,29 +428,18 @@ def main(argv: list[str] | None = None) -> int:
             )
         from vbi_env.study.runner import run_study
 
-        result = run_study(
+        return _run_and_report(
+            run_study,
             config,
-            out=args.out,
-            resume=args.resume,
-            workers=workers,
-            scheduler=args.scheduler,
-            progress=not args.no_progress,
-            figures=not args.no_figures,
-            threads=threads or None,
+            args,
+            threads,
+            workers,
+            kept="crossings",
+            written="results",
+            counts=lambda r: (len(r.runs), str(r.computed), r.reused),
         )
     except ConfigError as err:
         return usage_error(str(err))
-    except KeyboardInterrupt:
-        where = f" in {args.out}; continue with --resume" if args.out else ""
-        print(f"\nvbi-study: interrupted; finished crossings are kept{where}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    print(result.table())
-    done = f"{result.computed} computed"
-    if result.reused:
-        done += f", {result.reused} reused from {args.out}"
-    print(f"{len(result.runs)} crossings ({done}) in {result.elapsed:.2f} s", end="")
-    print(f"; results in {args.out}/" if args.out else " (no --out: nothing written)")
-    return EXIT_OK
 
 
 if __name__ == "__main__":
