@@ -39,6 +39,7 @@ from vbi_env.study.driveby_config import DrivebyConfig, coerce_driveby
 from vbi_env.study.driveby_figure import make_driveby_figure
 from vbi_env.study.driveby_store import (
     CHUNK_DIR,
+    LABEL_COLUMNS,
     MANIFEST,
     DrivebyStore,
     load_chunk,
@@ -249,20 +250,8 @@ def _run(
 
 def _label_rows(chunk: DrivebyChunk, arrays: dict[str, Any]) -> list[dict[str, Any]]:
     """labels.csv rows of a chunk."""
-    keys = (
-        "seed",
-        "scenario",
-        "severity",
-        "damage_fraction",
-        "damage_position",
-        "damage_length",
-        "mass_change",
-        "vehicle",
-        "road_class",
-        "gd",
-        "speed",
-        "daf",
-    )
+    # the columns stored per crossing in the chunk (LABEL_COLUMNS: file, row, these, f1)
+    keys = LABEL_COLUMNS[2:-1]
     out = []
     for i in range(len(arrays["seed"])):
         row: dict[str, Any] = {"file": f"{CHUNK_DIR}/{chunk.file_name}", "row": i}
