@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.stats import trim_mean
 
-__all__ = ["MIN_GAP", "aggregate", "normalised_score", "score_matrix"]
+__all__ = ["MIN_GAP", "aggregate", "condition_normalised_score", "normalised_score", "score_matrix"]
 
 #: smallest oracle-over-constant return gap used as the denominator (return units)
 MIN_GAP = 1e-6
@@ -54,6 +54,64 @@ def normalised_score(returns: np.ndarray, constant: np.ndarray, oracle: np.ndarr
     constant = np.asarray(constant, dtype=float)
     gap = np.maximum(np.asarray(oracle, dtype=float) - constant, MIN_GAP)
     return (np.asarray(returns, dtype=float) - constant) / gap
+
+
+def condition_normalised_score(
+    returns: np.ndarray,
+    conditions: np.ndarray,
+    constant: np.ndarray,
+    oracle: np.ndarray,
+) -> np.ndarray:
+    """Scores normalised per condition (0 = best single constant, 1 = oracle), not per episode.
+
+    Each episode's return is normalised with its condition's mean reference returns (a
+    condition: a task x road class), as per-game normalisation is done in Atari / rliable
+    practice: s = (R - mean R_const(c)) / (mean R_oracle(c) - mean R_const(c)). Within a
+    condition the map is one increasing affine function, so a higher mean return never gives
+    a lower mean score, and the denominator is a mean gap, not one episode's (per-episode gaps
+    down to 0.06 and 0.009 made the v1 per-episode scores ill-conditioned).
+
+    Parameters
+    ----------
+    returns : numpy.ndarray
+        (..., n) returns of the scored policy (dimensionless), the last axis the episodes.
+    conditions : numpy.ndarray
+        (n,) the condition of each episode (any hashable labels, e.g. road classes).
+    constant, oracle : numpy.ndarray
+        (n,) returns of the best single constant speed and of the oracle on the same episodes.
+
+    Returns
+    -------
+    numpy.ndarray
+        The shape of ``returns``.
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree, or a condition's mean oracle return does not exceed its mean
+        constant return by :data:`MIN_GAP` (the reference does not bound anything there).
+    """
+    returns = np.asarray(returns, dtype=float)
+    conditions = np.asarray(conditions)
+    constant = np.asarray(constant, dtype=float)
+    oracle = np.asarray(oracle, dtype=float)
+    n = returns.shape[-1]
+    if not (conditions.shape == constant.shape == oracle.shape == (n,)):
+        raise ValueError(
+            f"conditions, constant and oracle must have shape ({n},), the episodes of returns: "
+            f"got {conditions.shape}, {constant.shape}, {oracle.shape}"
+        )
+    low, gap = np.empty(n), np.empty(n)
+    for c in np.unique(conditions):
+        mask = conditions == c
+        lo, hi = constant[mask].mean(), oracle[mask].mean()
+        if not hi - lo >= MIN_GAP:
+            raise ValueError(
+                f"condition {c.item()!r}: mean oracle return {hi:.6g} does not exceed the mean "
+                f"constant return {lo:.6g} (by >= {MIN_GAP:g}): no scale to normalise with"
+            )
+        low[mask], gap[mask] = lo, hi - lo
+    return (returns - low) / gap
 
 
 def score_matrix(scores: np.ndarray, roads: Sequence[str], order: Sequence[str]) -> np.ndarray:

@@ -66,3 +66,43 @@ def test_aggregate_is_rliables_estimator():
         pytest.skip("the installed rliable cannot run its bootstrap with this arch")
     assert ours["iqm_lo"] == pytest.approx(ci["p"][0, 0], abs=0.02)
     assert ours["iqm_hi"] == pytest.approx(ci["p"][1, 0], abs=0.02)
+
+
+def test_condition_scores_rank_as_the_mean_returns():
+    """Issue 27's score test: within a condition, a higher mean return never gives a lower mean
+    score; 0 and 1 are the condition's mean constant and oracle returns."""
+    from agents.scores import condition_normalised_score
+
+    rng = np.random.default_rng(4)
+    roads = np.repeat(["A", "B", "C"], 10)
+    constant = rng.normal(-5.0, 1.0, roads.size)
+    oracle = constant + rng.uniform(0.01, 2.0, roads.size)  # gaps as small as the v1 table's
+    policies = rng.normal(-5.0, 1.5, (200, roads.size))  # 200 policies' returns
+    scores = condition_normalised_score(policies, roads, constant, oracle)
+    for road in ("A", "B", "C"):
+        m = roads == road
+        order = np.argsort(policies[:, m].mean(axis=1))
+        assert np.all(np.diff(scores[order][:, m].mean(axis=1)) >= 0), road
+        ref = condition_normalised_score(np.stack([constant, oracle]), roads, constant, oracle)
+        assert ref[0, m].mean() == pytest.approx(0.0, abs=1e-12)
+        assert ref[1, m].mean() == pytest.approx(1.0, rel=1e-12)
+    # the per-episode score does not rank so: some pair of policies swaps order
+    from agents.scores import normalised_score
+
+    per_episode = normalised_score(policies, constant, oracle)
+    m = roads == "A"
+    means, ep_means = policies[:, m].mean(axis=1), per_episode[:, m].mean(axis=1)
+    swapped = (np.subtract.outer(means, means) > 0) & (np.subtract.outer(ep_means, ep_means) < 0)
+    assert swapped.any()
+
+
+def test_condition_scores_refuse_a_reference_that_bounds_nothing():
+    from agents.scores import condition_normalised_score
+
+    roads = np.array(["A", "A", "B", "B"])
+    constant = np.array([-1.0, -2.0, -1.0, -1.0])
+    oracle = np.array([-0.5, -1.5, -1.0, -1.0])  # road B: no gap
+    with pytest.raises(ValueError, match="condition 'B'"):
+        condition_normalised_score(np.zeros(4), roads, constant, oracle)
+    with pytest.raises(ValueError, match="must have shape"):
+        condition_normalised_score(np.zeros(3), roads, constant, oracle)
