@@ -26,7 +26,26 @@ from typing import Any
 
 from vbi_env.config import ConfigError
 
-__all__ = ["run_chunks"]
+__all__ = ["check_where", "run_chunks"]
+
+
+def check_where(workers: Any, scheduler: Any) -> None:
+    """Refuse ``workers`` and ``scheduler`` together, and a worker count that is not >= 1.
+
+    Raises
+    ------
+    ConfigError
+        Naming the values, before anything runs.
+    """
+    if workers is not None and scheduler is not None:
+        raise ConfigError(
+            f"workers = {workers!r} and scheduler = {scheduler!r} are not allowed together: "
+            "give one (a local cluster of N workers, or the address of an existing one)"
+        )
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ConfigError(f"workers = {workers!r} is not allowed: must be an integer >= 1")
 
 
 def _import_distributed():

@@ -21,8 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from vbi_env.config import ConfigError
-from vbi_env.study.distributed import run_chunks
+from vbi_env.study.distributed import check_where, run_chunks
 from vbi_env.study.driveby_analysis import (
     BASELINE_COLUMNS,
     add_shifts,
@@ -108,19 +107,6 @@ class DrivebyResult:
         return "\n".join(lines)
 
 
-def _check_where(workers: Any, scheduler: Any) -> None:
-    """Refuse workers and scheduler together, and a worker count that is not >= 1."""
-    if workers is not None and scheduler is not None:
-        raise ConfigError(
-            f"workers = {workers!r} and scheduler = {scheduler!r} are not allowed together: "
-            "give one (a local cluster of N workers, or the address of an existing one)"
-        )
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise ConfigError(f"workers = {workers!r} is not allowed: must be an integer >= 1")
-
-
 def run_driveby(
     config: Any = None,
     out: str | os.PathLike | None = None,
@@ -167,7 +153,7 @@ def run_driveby(
         before anything is computed.
     """
     t0 = time.perf_counter()
-    _check_where(workers, scheduler)
+    check_where(workers, scheduler)
     out_path = None if out is None else Path(out)
     if config is None and resume and out_path is not None and (out_path / MANIFEST).exists():
         config = stored_driveby_config(out_path)

@@ -19,10 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from vbi_env.config import ConfigError
 from vbi_env.study.chunks import chunk_rows, chunk_spec, compute_chunk, plan_chunks
 from vbi_env.study.config import StudyConfig, coerce_config
-from vbi_env.study.distributed import run_chunks
+from vbi_env.study.distributed import check_where, run_chunks
 from vbi_env.study.figures import make_figures
 from vbi_env.study.figures_extra import make_extra_figures
 from vbi_env.study.platoon_report import platoon_result, write_platoon_files
@@ -82,15 +81,7 @@ def run_study(
         before anything is written.
     """
     t0 = time.perf_counter()
-    if workers is not None and scheduler is not None:
-        raise ConfigError(
-            f"workers = {workers!r} and scheduler = {scheduler!r} are not allowed together: "
-            "give one (a local cluster of N workers, or the address of an existing one)"
-        )
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise ConfigError(f"workers = {workers!r} is not allowed: must be an integer >= 1")
+    check_where(workers, scheduler)
     out_path = None if out is None else Path(out)
     if config is None and resume and out_path is not None and (out_path / "study.json").exists():
         config = stored_config(out_path)
