@@ -33,20 +33,14 @@ import psutil
 
 from vbi_env.envs import ENV_DEFINITIONS, V1_IDS, env_definition
 from vbi_env.envs.options import OPTION_KEYS
+from vbi_env.fuzz.configs import twelve_metre_span
 from vbi_env.fuzz.options import Options, check_pins, check_refusal, valid_value
 
 IDS = tuple(ENV_DEFINITIONS)
 
 #: a 12 m span on a coarse mesh, a rough road of 32 harmonics, 20-step decisions
 SOAK_CONFIG: dict[str, Any] = {
-    "bridge": {
-        "spans": [12.0],
-        "youngs_modulus": 3.5e10,
-        "density": 2500.0,
-        "area": 0.8,
-        "second_moment": 0.1,
-        "element_length": 1.0,
-    },
+    "bridge": twelve_metre_span(),
     "road": {"class": "B", "harmonics": 32},
     "approach_length": 2.0,
     "decision_interval": 0.02,

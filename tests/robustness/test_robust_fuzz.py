@@ -28,20 +28,14 @@ from vbi_env.envs import V1_IDS
 from vbi_env.envs.options import OPTION_KEYS
 from vbi_env.fuzz import options as fuzz_options
 from vbi_env.fuzz import runner
+from vbi_env.fuzz.configs import twelve_metre_span
 
 SEED = 20240611
 #: a fixed number of cases (the same ones on every machine, however fast): 15 per target
 N_CASES = 15 * len(fuzz.TARGETS)
 #: a small, quick v1 env (a 12 m span, 16 road harmonics, 0.1 s episodes)
 SMALL_V1 = {
-    "bridge": {
-        "spans": [12.0],
-        "youngs_modulus": 3.5e10,
-        "density": 2500.0,
-        "area": 0.8,
-        "second_moment": 0.1,
-        "element_length": 1.0,
-    },
+    "bridge": twelve_metre_span(),
     "road": {"harmonics": 16},
     "approach_length": 2.0,
     "decision_interval": 0.1,

@@ -28,6 +28,7 @@ __all__ = [
     "random_v1_env_kwargs",
     "random_vehicle",
     "small_bridge",
+    "twelve_metre_span",
 ]
 
 
@@ -373,3 +374,15 @@ def random_v1_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any
 def small_bridge() -> dict[str, Any]:
     """Return a 10 m span of 5 elements (the warm-up's)."""
     return {"spans": [10.0], **_section(np.random.default_rng(0)), "element_length": 2.0}
+
+
+def twelve_metre_span() -> dict[str, Any]:
+    """Return a 12 m concrete span on a 1 m mesh (the soak's and the v1 option tests' deck)."""
+    return {
+        "spans": [12.0],
+        "youngs_modulus": 3.5e10,
+        "density": 2500.0,
+        "area": 0.8,
+        "second_moment": 0.1,
+        "element_length": 1.0,
+    }
