@@ -147,3 +147,18 @@ def test_cli_study_on_a_cluster_of_separate_processes(tmp_path, capsys):
         tmp_path / "local" / "study.json"
     ).read_bytes()
     _same_results(tmp_path / "remote", tmp_path / "local")
+
+
+@pytest.mark.parametrize("name", ["study.json", "driveby.json"])
+def test_an_unreadable_manifest_is_refused_naming_it(tmp_path, name):
+    from vbi_env.study.store import StudyError, read_manifest
+
+    path = tmp_path / name
+    path.write_text("{not json")
+    with pytest.raises(StudyError, match=f"its {name} is unreadable"):
+        read_manifest(path, tmp_path)
+    path.write_text('{"no": "hash"}')
+    with pytest.raises(StudyError, match=f"its {name} is unreadable"):
+        read_manifest(path, tmp_path)
+    path.write_text('{"hash": "abc"}')
+    assert read_manifest(path, tmp_path)["hash"] == "abc"

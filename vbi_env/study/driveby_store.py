@@ -32,7 +32,13 @@ import numpy as np
 from vbi_env import __version__
 from vbi_env.study.driveby_chunks import SCHEMA, DrivebyChunk, plan_driveby_chunks
 from vbi_env.study.driveby_config import DRIVEBY_FORMAT, DrivebyConfig
-from vbi_env.study.store import StudyError, atomic_write, folder_lock, format_rows
+from vbi_env.study.store import (
+    StudyError,
+    atomic_write,
+    folder_lock,
+    format_rows,
+    read_manifest,
+)
 
 __all__ = [
     "CHUNK_DIR",
@@ -242,13 +248,7 @@ class DrivebyStore:
             )
         if not self.manifest.exists():
             return set()
-        try:
-            old_hash = json.loads(self.manifest.read_text())["hash"]
-        except (OSError, ValueError, KeyError, TypeError) as err:
-            raise StudyError(
-                f"out = {str(out)!r} is not allowed: its {MANIFEST} is unreadable ({err}); "
-                "choose another --out"
-            ) from None
+        old_hash = read_manifest(self.manifest, out)["hash"]
         if old_hash != self.config.hash:
             raise StudyError(
                 f"out = {str(out)!r} is not allowed: it holds a different drive-by data set "

@@ -41,6 +41,7 @@ __all__ = [
     "folder_lock",
     "format_rows",
     "parse_run_line",
+    "read_manifest",
     "run_columns",
     "stored_config",
 ]
@@ -342,14 +343,8 @@ class ResultsStore:
                     "study.json (not a vbi-study folder, or damaged); choose another --out"
                 )
             return {}
-        try:
-            meta = json.loads(self.study_json.read_text())
-            old_hash = meta["hash"]
-        except (OSError, ValueError, KeyError, TypeError) as err:
-            raise StudyError(
-                f"out = {str(out)!r} is not allowed: its study.json is unreadable ({err}); "
-                "choose another --out"
-            ) from None
+        meta = read_manifest(self.study_json, out)
+        old_hash = meta["hash"]
         if old_hash != self.config.hash:
             diff = _differences(meta.get("fingerprint", {}), self.config.fingerprint())
             raise StudyError(
@@ -463,6 +458,25 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def read_manifest(path: Path, out: Path) -> dict[str, Any]:
+    """Read the JSON manifest ``path`` of the output folder ``out`` (it must hold a ``hash``).
+
+    Raises
+    ------
+    StudyError
+        If it cannot be read, is not a JSON object or holds no ``hash``.
+    """
+    try:
+        meta = json.loads(path.read_text())
+        meta["hash"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise StudyError(
+            f"out = {str(out)!r} is not allowed: its {path.name} is unreadable ({err}); "
+            "choose another --out"
+        ) from None
+    return meta
 
 
 def stored_config(out: str | os.PathLike) -> StudyConfig:
