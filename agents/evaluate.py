@@ -30,9 +30,9 @@ Protocol
 The episodes run in :mod:`agents.rollout`, the statistics come from :mod:`agents.metrics`, the
 tables from :mod:`agents.tables` and the figures from :mod:`agents.plots`; this module holds the
 protocol (:func:`benchmark`, :func:`constant_speed_sweep`) and the command line, one argparse
-CLI for both suites: ``--suite`` (:data:`SUITES`, default ``v0``) is parsed first and picks the
-parser of the other options, this protocol's or the v1 suite's (:mod:`agents.bench_v1`:
-``vbi-bench --suite v1 --help``).
+CLI for every suite: ``--suite`` (:data:`SUITES`, default ``v0``) is parsed first and picks the
+parser of the other options, this protocol's, the v1 suite's (:mod:`agents.bench_v1`:
+``vbi-bench --suite v1 --help``) or the v2 suite's (:mod:`agents.bench_v2`).
 """
 
 from __future__ import annotations
@@ -48,6 +48,8 @@ import numpy as np
 
 from agents.bench_v1 import parser as parser_v1
 from agents.bench_v1 import run as run_v1
+from agents.bench_v2 import parser as parser_v2
+from agents.bench_v2 import run as run_v2
 from agents.metrics import COLUMNS, compare_to_constant_speeds, summarize
 from agents.plots import plot_daf_vs_time, plot_trajectories
 from agents.registry import (
@@ -189,7 +191,7 @@ def _py(value: Any) -> Any:
 
 
 #: the benchmark suites of ``vbi-bench --suite`` (the first is the default)
-SUITES: tuple[str, ...] = ("v0", "v1")
+SUITES: tuple[str, ...] = ("v0", "v1", "v2")
 
 
 def suite_option() -> argparse.ArgumentParser:
@@ -200,8 +202,9 @@ def suite_option() -> argparse.ArgumentParser:
         choices=SUITES,
         default=SUITES[0],
         help="the benchmark suite: v0 (the default: the v0 control tasks on their fixed test "
-        "seeds) or v1 (the v1 tasks against constant speeds and an oracle); each suite has its "
-        "own options: 'vbi-bench --suite v1 --help' lists v1's",
+        "seeds), v1 (the v1 tasks against constant speeds and an oracle) or v2 (references "
+        "that bound, per-condition scores, a drawn test set); each suite has its own options: "
+        "'vbi-bench --suite v2 --help' lists v2's",
     )
     return p
 
@@ -313,7 +316,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     Raises ``SystemExit`` as ``argparse`` does (0 after ``--help``, 2 on a bad argument).
     """
     suite = suite_option().parse_known_args(argv)[0].suite
-    make = {"v0": _parser, "v1": parser_v1}[suite]
+    make = {"v0": _parser, "v1": parser_v1, "v2": parser_v2}[suite]
     return make([suite_option()]).parse_args(argv)
 
 
@@ -326,6 +329,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(err.code or 0)
     if args.suite == "v1":
         return run_v1(args)
+    if args.suite == "v2":
+        return run_v2(args)
     start = time.perf_counter()
 
     def log(msg: str) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.suite_v1 import config_hash, task_id
 
-__all__ = ["EPISODE_FIELDS_V1", "Batch", "policy_controller", "run_batch"]
+__all__ = ["EPISODE_FIELDS_V1", "Batch", "control_id", "policy_controller", "run_batch"]
 
 #: per-episode fields of :func:`run_batch`
 EPISODE_FIELDS_V1: tuple[str, ...] = (
@@ -39,8 +39,10 @@ Controller = Callable[[np.ndarray, Mapping[str, np.ndarray]], np.ndarray]
 
 class Batch(dict):
     """Per-episode results of :func:`run_batch` (arrays named as :data:`EPISODE_FIELDS_V1`),
-    with the env's ``config_hash`` and ``geometry`` and ``action_map`` as attributes."""
+    with the env's ``config`` (resolved), ``config_hash``, ``geometry`` and ``action_map`` as
+    attributes."""
 
+    config: Any = None
     config_hash: str = ""
     geometry: Any = None
     action_map: Any = None
@@ -48,7 +50,10 @@ class Batch(dict):
 
 def policy_controller(policy: Callable[[np.ndarray], Any]) -> Controller:
     """The controller of an observation policy: ``policy(obs)`` with obs (n, n_obs) float32
-    must return n actions ((n, 1) or (n,)); anything else raises ValueError naming the shape."""
+    must return n actions ((n, 1) or (n,)); anything else raises ValueError naming the shape.
+
+    A policy with per-episode state may define ``reset(n)``: :func:`run_batch` calls it once
+    after each batch reset, before the first step (the controller forwards it)."""
 
     def control(obs: np.ndarray, info: Mapping[str, np.ndarray]) -> np.ndarray:
         action = np.asarray(policy(obs), dtype=np.float32)
@@ -60,13 +65,30 @@ def policy_controller(policy: Callable[[np.ndarray], Any]) -> Controller:
             )
         return action.reshape(n, 1)
 
+    if callable(getattr(policy, "reset", None)):
+        control.reset = policy.reset  # type: ignore[attr-defined]
     return control
 
 
+def control_id(task: str) -> str:
+    """The env id of a v1 task name or id, or a v2 task id / name (:mod:`agents.suite_v2`):
+    the control envs whose ``info`` the rollout reads (``speed``, ``position``, ``daf``, ...)."""
+    from agents.suite_v2 import TASKS_V2, task_id_v2
+
+    if task in TASKS_V2.values():
+        return task
+    try:
+        return task_id(task)
+    except ValueError:
+        if task in TASKS_V2:
+            return task_id_v2(task)
+        raise
+
+
 def make_env(task: str, n: int, config: Mapping[str, Any] | None = None):
-    """The native vector env of a v1 task with ``n`` sub-envs (autoreset disabled)."""
+    """The native vector env of a control task with ``n`` sub-envs (autoreset disabled)."""
     return gym.make_vec(
-        task_id(task),
+        control_id(task),
         num_envs=n,
         vectorization_mode="vector_entry_point",
         autoreset_mode="Disabled",
@@ -88,7 +110,7 @@ def run_batch(
     Parameters
     ----------
     task : str
-        A v1 task name or id.
+        A v1 task name or id, or a v2 task id (:func:`control_id`).
     seeds, roads : sequence
         Env seed and road class of each row (the road pinned by ``reset`` options).
     control : callable
@@ -115,6 +137,8 @@ def run_batch(
         if getattr(control, "needs_env", False):
             control = control(venv)
         obs, info = venv.reset(seed=seeds, options={"road": list(roads)})
+        if callable(getattr(control, "reset", None)):
+            control.reset(n)
         payload = np.asarray(info["payload"], dtype=float).copy()
         v0 = np.asarray(info["speed"], dtype=float).copy()
         done = np.zeros(n, dtype=bool)
@@ -151,6 +175,7 @@ def run_batch(
             steps=steps,
         )
         out.config_hash = config_hash(venv.config)
+        out.config = venv.config
         out.geometry = venv.geometry
         out.action_map = venv.action_map
     finally:
