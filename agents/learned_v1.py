@@ -28,6 +28,7 @@ __all__ = [
     "RunFiles",
     "RunName",
     "V1Policy",
+    "load_run_model",
     "load_runs",
     "parse_run_stem",
     "run_files",
@@ -111,6 +112,17 @@ class V1Policy:
         return np.asarray(action, dtype=np.float32).reshape(-1, 1)
 
 
+def load_run_model(algo: str, files: RunFiles) -> tuple[Any, Any]:
+    """The SB3 model (on the CPU, schedules not restored: they are not needed to predict) and
+    the ``VecNormalize`` statistics of a run's files."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=UserWarning)
+        model = algo_class(algo).load(files.model, device="cpu", custom_objects=_CUSTOM_OBJECTS)
+    with files.vecnormalize.open("rb") as fh:
+        vecnorm = pickle.load(fh)
+    return model, vecnorm
+
+
 def load_runs(model_dir: str | Path, task: str, observation: str) -> dict[str, list[V1Policy]]:
     """The trained runs of ``task`` (a v1 task name) in ``observation`` mode, by algorithm.
 
@@ -130,12 +142,6 @@ def load_runs(model_dir: str | Path, task: str, observation: str) -> dict[str, l
                 f"model {files.model}: its record says {record.get('env_id')!r} / "
                 f"{record.get('observation')!r}, its name {task_id(task)!r} / {observation!r}"
             )
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", category=UserWarning)
-            model = algo_class(name.algo).load(
-                files.model, device="cpu", custom_objects=_CUSTOM_OBJECTS
-            )
-        with files.vecnormalize.open("rb") as fh:
-            vecnorm = pickle.load(fh)
+        model, vecnorm = load_run_model(name.algo, files)
         out.setdefault(name.algo, []).append((name.seed, V1Policy(model, vecnorm, record)))
     return {algo: [p for _, p in sorted(runs, key=lambda r: r[0])] for algo, runs in out.items()}
