@@ -109,7 +109,7 @@ def _single_trace(env_id, seed, actions, mode, cfg):
 
 @pytest.mark.parametrize("env_id", V1_IDS)
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-@pytest.mark.parametrize("observation", ["full", "onboard"])
+@pytest.mark.parametrize("observation", ["full", "onboard", "preview"])
 def test_sub_env_i_equals_single_env_seeded_s_plus_i(env_id, mode, observation):
     """Random actions, every autoreset, sensor noise on: row i is the single env of seed s + i."""
     n, steps, seed = 3, 40, 11

@@ -39,13 +39,14 @@ def rollout_blocks(env_id, observation, episodes=12, seed=500, **cfg):
 
 
 @pytest.mark.parametrize("env_id", V1_IDS)
-@pytest.mark.parametrize("observation", ["full", "onboard"])
+@pytest.mark.parametrize("observation", ["full", "onboard", "preview"])
 def test_every_block_is_of_order_one(env_id, observation):
     """RMS of every block over rollouts of the default config within [0.1, 3].
 
     Measured (12 episodes each, seeds 500 and 100): 0.22-2.1 over every block, mode and task
     (the deflections' RMS is lowest because on the approach, a third of an episode, they are
-    zero; the speed's highest on Braking-v1, 18-24 m/s / 10 m/s).
+    zero; the speed's highest on Braking-v1, 18-24 m/s / 10 m/s; the road preview's 2.0 and
+    2.06, seed 500, classes A-D over 0.01 m).
     """
     layout, obs = rollout_blocks(env_id, observation)
     assert np.all(np.isfinite(obs))

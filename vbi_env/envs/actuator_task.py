@@ -37,7 +37,13 @@ from vbi_env.envs.actions import ActionMap
 from vbi_env.envs.config_v1 import ROAD_CLASSES, _ActuatorControlConfig
 from vbi_env.envs.guards import NumericalGuard
 from vbi_env.envs.observation import ObservationLayout, static_reference
-from vbi_env.envs.observation_v1 import full_layout, onboard_layout, onboard_state
+from vbi_env.envs.observation_v1 import (
+    full_layout,
+    onboard_layout,
+    onboard_state,
+    preview_offsets,
+    road_preview,
+)
 from vbi_env.envs.options import OPTION_KEYS, reset_pins
 from vbi_env.envs.payload_simulators import PayloadSimulators
 from vbi_env.envs.rewards import impact_reference, impact_reference_weights
@@ -127,10 +133,15 @@ class ActuatorControlTask(TaskBase):
         self.static_reference = self.level_reference[-1]
         self.deflection_scale = float(self.static_reference.max())
         self._impact_weights = np.array([impact_reference_weights(r) for r in self.level_reference])
+        #: the road preview's distances ahead of the front axle (m); empty without one
+        self.preview_offsets = np.zeros(0)
+        if c.observation == "preview":
+            self.preview_offsets = preview_offsets(c.preview_points, c.preview_distance)
         if c.observation == "full":
             self.observation_layout: ObservationLayout = full_layout(m, self.deflection_scale)
         else:
-            self.observation_layout = onboard_layout(m)
+            preview = self.preview_offsets if c.observation == "preview" else None
+            self.observation_layout = onboard_layout(m, preview)
         self.n_obs = self.observation_layout.size
         self._obs_inv_scale = 1.0 / np.asarray(self.observation_layout.scale)
         self.action_map: ActionMap = ActionMap.of_config("actuator", c)
@@ -152,6 +163,8 @@ class ActuatorControlTask(TaskBase):
         self.requested = np.zeros(B)  # the action's requested acceleration (m/s^2)
         self.im_reference = np.zeros(B)
         self.noise = np.zeros((B, self.n_obs))
+        #: the road preview's measurement error of the next observation (m)
+        self.preview_error = np.zeros((B, self.preview_offsets.size))
         self._rngs: list[np.random.Generator | None] = [None] * B
         self._was_reset = False
         self.guard = NumericalGuard(self.simulators, self.n_obs)
@@ -252,12 +265,22 @@ class ActuatorControlTask(TaskBase):
         self._draw_noise(rows)
 
     def _draw_noise(self, rows: np.ndarray) -> None:
-        """Draw the sensor noise of the next observation of ``rows`` (nothing without noise)."""
+        """Draw the sensor noise of the next observation of ``rows`` (nothing without noise).
+
+        Per row from its generator: the ``sensor_noise`` of every entry (scale units), then
+        the road preview's error (m) of each point (``"preview"`` only).
+        """
         sigma = self.config.sensor_noise
-        if sigma == 0.0:
+        preview = self.preview_offsets.size
+        sigma_preview = self.config.preview_noise if preview else 0.0
+        if sigma == 0.0 and sigma_preview == 0.0:
             return
         for r in rows:
-            self.noise[r] = sigma * self._rngs[int(r)].standard_normal(self.n_obs)
+            rng = self._rngs[int(r)]
+            if sigma != 0.0:
+                self.noise[r] = sigma * rng.standard_normal(self.n_obs)
+            if sigma_preview != 0.0:
+                self.preview_error[r] = sigma_preview * rng.standard_normal(preview)
 
     # ------------------------------------------------------------------ step
     def step(self, values: np.ndarray, frozen: np.ndarray | None = None) -> StepOutput:
@@ -401,6 +424,9 @@ class ActuatorControlTask(TaskBase):
             acc, pitch_rate = onboard_state(sims, self.acceleration)
             out[:, layout.block("body_acceleration")] = acc
             out[:, layout.block("pitch_rate")] = pitch_rate
+            if self.preview_offsets.size:
+                ahead = road_preview(sims, self.preview_offsets)
+                out[:, layout.block("road_preview")] = ahead + self.preview_error
         out[:, layout.block("acceleration")] = self.acceleration[:, None]
         out[:, layout.position_index] = sims.x
         out[:, layout.speed_index] = sims.speed

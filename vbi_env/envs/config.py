@@ -279,7 +279,12 @@ class CrossingConfig:
         return float(self.speed)
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the flat, plain-valued configuration (the keys ``gymnasium.make`` accepts)."""
+        """Return the flat, plain-valued configuration (the keys ``gymnasium.make`` accepts).
+
+        A key declared with ``omit_default`` is left out while at its default, so that a key
+        added to an id later keeps the canonical form (and the config hash) of every config
+        that does not use it.
+        """
         out: dict[str, Any] = {}
         for f in fields(self):
             value = getattr(self, f.name)
@@ -292,7 +297,12 @@ class CrossingConfig:
                     road.pop(key)
                 out["road"] = road
             else:
-                out[f.name] = config_to_dict(value)
+                plain = config_to_dict(value)
+                declared = f.metadata.get("param")
+                omitted = declared is not None and declared.omit_default
+                if omitted and plain == config_to_dict(declared.default):
+                    continue  # a key added later, at its default: the old canonical form
+                out[f.name] = plain
         return out
 
 

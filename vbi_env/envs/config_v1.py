@@ -33,6 +33,7 @@ from vbi_env.envs.config import (
 from vbi_env.errors import check_real, check_sequence, fail
 
 __all__ = [
+    "MAX_PREVIEW_POINTS",
     "OBSERVATION_MODES",
     "ROAD_CLASSES",
     "BrakingV1Config",
@@ -42,7 +43,13 @@ __all__ = [
 #: The road classes an episode may draw ("smooth" or an ISO 8608 letter).
 ROAD_CLASSES: tuple[str, ...] = ("smooth", "A", "B", "C", "D", "E", "F", "G", "H")
 #: The observation modes of the v1 tasks.
-OBSERVATION_MODES: tuple[str, ...] = ("full", "onboard")
+OBSERVATION_MODES: tuple[str, ...] = ("full", "onboard", "preview")
+#: Most road-preview points of the ``"preview"`` observation.
+MAX_PREVIEW_POINTS = 64
+#: Longest road preview (m).
+MAX_PREVIEW_DISTANCE = 50.0
+#: Largest road-preview noise (m).
+MAX_PREVIEW_NOISE = 0.1
 #: Most distinct payload levels of ``payload_levels`` (one coupled model each).
 MAX_PAYLOAD_LEVELS = 8
 
@@ -176,9 +183,39 @@ class _ActuatorControlConfig(CrossingConfig):
     )
     observation: str = param(
         "full",
-        doc="'full': deck, vehicle and actuator state; 'onboard': what the truck measures",
+        doc="'full': deck, vehicle and actuator state; 'onboard': what the truck measures; "
+        "'preview': onboard plus the road profile ahead",
         choices=OBSERVATION_MODES,
         dataclass_default=False,
+    )
+    preview_points: int = param(
+        16,
+        doc="'preview': road elevations measured ahead of the front axle, evenly spaced, "
+        "the last at `preview_distance`",
+        kind="int",
+        low=1,
+        high=MAX_PREVIEW_POINTS,
+        dataclass_default=False,
+        omit_default=True,
+    )
+    preview_distance: float = param(
+        8.0,
+        doc="'preview': how far ahead of the front axle the road is measured",
+        unit="m",
+        low=0.0,
+        low_open=True,
+        high=MAX_PREVIEW_DISTANCE,
+        dataclass_default=False,
+        omit_default=True,
+    )
+    preview_noise: float = param(
+        0.001,
+        doc="'preview': std of the Gaussian error of each measured road elevation",
+        unit="m",
+        low=0.0,
+        high=MAX_PREVIEW_NOISE,
+        dataclass_default=False,
+        omit_default=True,
     )
     sensor_noise: float = param(
         0.0,

@@ -33,6 +33,22 @@ each body (rad/s, / :data:`PITCH_RATE_SCALE`), the longitudinal acceleration (m/
 (/ ``SPEED_SCALE``). ``sensor_noise`` adds Gaussian noise of that many scale units to every
 entry, drawn from the episode's generator.
 
+``observation="preview"``: the onboard entries plus, before the position and the speed, the
+road ahead as a vehicle-mounted profilometer (a laser or camera road-preview sensor) measures
+it: ``preview_points`` = n elevations (m) at d_j = j ``preview_distance`` / n ahead of the
+front axle (j = 1 ... n; by default 16 points every 0.5 m up to 8 m), each relative to the
+elevation under the front axle, r(x + d_j) - r(x), as a sensor fixed to the vehicle measures
+height, plus a Gaussian error of std ``preview_noise`` (m, default 1 mm) drawn from the
+episode's generator once per reset and step (after the ``sensor_noise`` draws), all divided
+by :data:`PREVIEW_SCALE` (m). r is the road the simulator runs on (its road table, the exact
+harmonic sum beyond the table's end, so the profile continues past the road's end as its
+own harmonics do). *Why these defaults:* 8 m is what the truck covers in 0.5-0.7 s at
+12-16 m/s, the brake lag (0.45 s) plus a decision or two, so that an action can still change
+the speed at which the axles meet the road seen; 0.5 m resolves wavelengths down to 1 m,
+which excite the body (2-5 Hz) and the axles (about 10 Hz) at the tasks' speeds; 1 mm is of
+the order of the error of vehicle-mounted road-preview sensors, and below the class-A
+relative elevation 0.5 m ahead (1.2 mm RMS).
+
 The scales were chosen from rollouts of the default configs (tests/envs/test_v1_observation.py
 pins every block's RMS between 0.05 and 3 over seeded rollouts of both tasks).
 """
@@ -53,9 +69,12 @@ __all__ = [
     "HOP_SCALE",
     "PITCH_RATE_SCALE",
     "PITCH_SCALE",
+    "PREVIEW_SCALE",
     "full_layout",
     "onboard_layout",
     "onboard_state",
+    "preview_offsets",
+    "road_preview",
 ]
 
 #: Body bounce (m).
@@ -76,6 +95,9 @@ RATE_REFERENCE_SPEED = 15.0
 ACCELERATION_SCALE = 1.0
 #: Vertical body accelerations (m/s^2).
 BODY_ACCELERATION_SCALE = 3.0
+#: Road-preview elevations relative to the front axle's (m): their RMS over the default
+#: classes A-D 0.5-8 m ahead is 3.4 mm (A) to 28 mm (D), 16 mm over the mix
+PREVIEW_SCALE = 0.01
 
 
 def _blocks(sizes: list[tuple[str, int]]) -> tuple[tuple[str, int, int], ...]:
@@ -142,25 +164,45 @@ def full_layout(model, deflection_scale: float) -> ObservationLayout:
     )
 
 
-def onboard_layout(model) -> ObservationLayout:
-    """Lay out the ``"onboard"`` observation of a model (see the module docstring)."""
+def preview_offsets(points: int, distance: float) -> np.ndarray:
+    """Distances (m) ahead of the front axle of the road preview: j ``distance`` / n, j = 1..n.
+
+    Parameters
+    ----------
+    points : int
+        Number of points n (>= 1).
+    distance : float
+        The farthest point's distance ahead of the front axle (m, > 0).
+    """
+    return np.arange(1, int(points) + 1) * (float(distance) / int(points))
+
+
+def onboard_layout(model, preview: np.ndarray | None = None) -> ObservationLayout:
+    """Lay out the ``"onboard"`` observation of a model (see the module docstring).
+
+    Parameters
+    ----------
+    model : vbi_env.core.model.CoupledModel
+        The model (any payload level: the layout is the same).
+    preview : numpy.ndarray, optional
+        The road preview's distances ahead of the front axle (m, :func:`preview_offsets`):
+        the ``"preview"`` layout, with a ``road_preview`` block before the position.
+    """
     v = model.vehicle
     n = v.n_axles
     n_pitch = v.n_dofs - n - 1
+    ahead = () if preview is None else tuple(float(d) for d in preview)
     names = [f"body_acceleration@axle{i}" for i in range(1, n + 1)]
     names += ["body_pitch_rate"] + (["trailer_pitch_rate"] if n_pitch == 2 else [])
-    names += ["acceleration", "position", "speed"]
+    names += ["acceleration"] + [f"road_preview@{d:.3f}m" for d in ahead]
+    names += ["position", "speed"]
     scale = [BODY_ACCELERATION_SCALE] * n + [PITCH_RATE_SCALE] * n_pitch
-    scale += [ACCELERATION_SCALE, model.bridge.length, SPEED_SCALE]
-    blocks = _blocks(
-        [
-            ("body_acceleration", n),
-            ("pitch_rate", n_pitch),
-            ("acceleration", 1),
-            ("position", 1),
-            ("speed", 1),
-        ]
-    )
+    scale += [ACCELERATION_SCALE] + [PREVIEW_SCALE] * len(ahead)
+    scale += [model.bridge.length, SPEED_SCALE]
+    sizes = [("body_acceleration", n), ("pitch_rate", n_pitch), ("acceleration", 1)]
+    if ahead:
+        sizes.append(("road_preview", len(ahead)))
+    blocks = _blocks([*sizes, ("position", 1), ("speed", 1)])
     return ObservationLayout(
         names=tuple(names),
         scale=tuple(float(s) for s in scale),
@@ -203,3 +245,26 @@ def onboard_state(simulators, acceleration: np.ndarray) -> tuple[np.ndarray, np.
         body[rows] = acc @ v.body_point_map.T
         pitch[rows] = s[:, m.izd][:, 1 : 1 + n_pitch]
     return body, pitch
+
+
+def road_preview(simulators, offsets: np.ndarray) -> np.ndarray:
+    """Return the road ahead of each front axle, relative to the elevation under it (m).
+
+    Parameters
+    ----------
+    simulators : vbi_env.envs.payload_simulators.PayloadSimulators
+        The episodes' simulators, one per payload level: row i's road is its level's road
+        table (:class:`~vbi_env.core.RoadTable`, the road the simulator runs on; beyond the
+        table, the profile's exact harmonic sum).
+    offsets : numpy.ndarray
+        (n,) distances ahead of the front axle (m, :func:`preview_offsets`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (B, n) r(x + d_j) - r(x) (m, upward), x each row's front-axle path position.
+    """
+    x = simulators.x
+    at = x[:, None] + np.concatenate(([0.0], offsets))[None, :]
+    r = simulators.gather(lambda s: s.roads.evaluate(at, per_profile=True)[0])
+    return r[:, 1:] - r[:, :1]

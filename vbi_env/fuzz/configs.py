@@ -3,8 +3,8 @@
 Short decks, coarse meshes, few road harmonics, short episodes: each generator draws one valid
 configuration from a :class:`numpy.random.Generator` (:mod:`vbi_env.fuzz.mutations` then breaks
 some). The v1 ids (:func:`random_v1_env_kwargs`) drive a rigid-body vehicle preset and draw
-their road classes, payload levels, speed bounds, actuator interval, observation mode, sensor
-noise and reward weights as well.
+their road classes, payload levels, speed bounds, actuator interval, observation mode (and the
+road preview's keys), sensor noise and reward weights as well.
 """
 
 from __future__ import annotations
@@ -355,6 +355,10 @@ def random_v1_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any
             out[key] = float(rng.uniform(0.5, 5.0))
     if rng.random() < 0.4:
         out["observation"] = str(rng.choice(OBSERVATION_MODES))
+        if out["observation"] == "preview" and rng.random() < 0.5:  # the road ahead's keys
+            out["preview_points"] = int(rng.integers(1, 33))
+            out["preview_distance"] = float(rng.uniform(0.5, 20.0))
+            out["preview_noise"] = float(rng.uniform(0.0, 0.01))
     if rng.random() < 0.2:
         out["sensor_noise"] = float(rng.uniform(0.0, 0.5))
     weights = ["time_weight", "daf_weight", "comfort_weight", "jerk_weight"]
