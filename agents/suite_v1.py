@@ -21,13 +21,12 @@ import dataclasses
 import functools
 import hashlib
 import importlib.metadata
-import json
-import math
 import subprocess
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from vbi_env.config.canonical import canonical_json
 from vbi_env.envs import V1_IDS
 
 __all__ = [
@@ -168,23 +167,6 @@ def episode_seeds(split: str, road: str, episodes: int) -> list[int]:
         raise ValueError(f"episodes = {episodes} is not allowed: must be in [1, {SEEDS_PER_ROAD}]")
     start = SEED_SETS[split] + ROADS.index(road) * SEEDS_PER_ROAD
     return list(range(start, start + episodes))
-
-
-def canonical_json(value: Any) -> str:
-    """JSON with sorted keys, no spaces, non-finite floats as strings ("inf", "nan")."""
-
-    def plain(v: Any) -> Any:
-        if isinstance(v, Mapping):
-            return {str(k): plain(x) for k, x in v.items()}
-        if isinstance(v, list | tuple):
-            return [plain(x) for x in v]
-        if isinstance(v, float) and not math.isfinite(v):
-            return repr(v)
-        if hasattr(v, "item") and not isinstance(v, str):
-            return plain(v.item())
-        return v
-
-    return json.dumps(plain(value), sort_keys=True, separators=(",", ":"))
 
 
 def config_hash(config: Any) -> str:

@@ -25,11 +25,12 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import vbi_env  # noqa: F401  (registers the env ids, in a fresh Dask worker too)
+from vbi_env.config.canonical import canonical_json
 from vbi_env.core import simulate
 from vbi_env.core.simulate import blas_limit
 from vbi_env.study.config import StudyConfig, coerce_config
 from vbi_env.study.sections import Pair
-from vbi_env.study.values import canonical_json, is_close, road_class_of
+from vbi_env.study.values import is_close, road_class_of
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
@@ -138,7 +139,7 @@ def plan_chunks(config: StudyConfig) -> list[Chunk]:
 
 def _vector_env(env_kwargs: dict[str, Any], n: int):
     """Return a (cached) native vector env of ``vbi/Crossing-v0`` with autoreset disabled."""
-    key = (canonical_json(env_kwargs), n)
+    key = (canonical_json(env_kwargs, non_finite="literal"), n)
     env = _ENV_CACHE.get(key)
     if env is None:
         env = gym.make_vec(

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from vbi_env.config.canonical import canonical_json
 from vbi_env.config.declare import declared, keys_of, param, validate_declared
 from vbi_env.config.platoon import check_platoons, platoon_label
 from vbi_env.core import DtWarning, RoadModel, build_model, plan_crossing
@@ -71,7 +72,6 @@ from vbi_env.study.sections import (
 )
 from vbi_env.study.values import (
     CONVENTIONS,
-    canonical_json,
     check_conventions,
     check_levels,
     check_name,
@@ -430,7 +430,7 @@ class StudyConfig:
     @property
     def hash(self) -> str:
         """SHA-256 (hex, 16 chars) of :meth:`fingerprint`: equal hashes, equal results."""
-        text = canonical_json(self.fingerprint())
+        text = canonical_json(self.fingerprint(), non_finite="literal")
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def validate_cells(self, path: str = "config") -> None:

@@ -29,6 +29,7 @@ from functools import lru_cache
 from typing import Any
 
 from vbi_env.config import BridgeConfig, RoadConfig
+from vbi_env.config.canonical import canonical_json
 from vbi_env.config.declare import config_to_dict, declared, keys_of, param, validate_declared
 from vbi_env.config.rigid_vehicle import coerce_vehicle
 from vbi_env.core import DtWarning, RoadModel, build_bridge, build_model, plan_crossing
@@ -36,7 +37,7 @@ from vbi_env.core.response import NOISY_RECORDS
 from vbi_env.errors import ConfigError, check_keys, check_real, check_sequence, fail
 from vbi_env.presets import VEHICLE_PRESETS
 from vbi_env.study.presets import DRIVEBY_PRESETS, DRIVEBY_QUICK_PROFILES, DRIVEBY_VEHICLES
-from vbi_env.study.values import canonical_json, check_levels, check_name, check_speeds, unique
+from vbi_env.study.values import check_levels, check_name, check_speeds, unique
 
 __all__ = [
     "DRIVEBY_FORMAT",
@@ -469,7 +470,9 @@ class DrivebyConfig:
     @property
     def hash(self) -> str:
         """SHA-256 (hex, 16 chars) of :meth:`fingerprint`: equal hashes, equal data."""
-        return hashlib.sha256(canonical_json(self.fingerprint()).encode()).hexdigest()[:16]
+        return hashlib.sha256(
+            canonical_json(self.fingerprint(), non_finite="literal").encode()
+        ).hexdigest()[:16]
 
     def validate_cells(self, path: str = "driveby") -> None:
         """Build every scenario's bridge and plan every cell, refusing what would not run.

@@ -7,7 +7,6 @@ docs/model.md §3. Every error is a :class:`~vbi_env.errors.ConfigError` naming 
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from typing import Any
@@ -17,7 +16,6 @@ from vbi_env.errors import check_choice, check_positive, check_real, check_seque
 
 __all__ = [
     "CONVENTIONS",
-    "canonical_json",
     "check_conventions",
     "check_level",
     "check_levels",
@@ -153,11 +151,6 @@ def check_speeds(path: str, value: Any) -> tuple[float, ...]:
     )
     unique(path, list(speeds), "speed")
     return speeds
-
-
-def canonical_json(data: Any) -> str:
-    """Return ``data`` as compact JSON with sorted keys (equal data, equal text)."""
-    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
 def speed_label(speed: float) -> str:
