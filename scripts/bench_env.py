@@ -11,8 +11,9 @@ Measures (random actions, episodes reset as they end):
   1 ms per env step);
 - the native ``vbi/SpeedControl-v0`` vector env with ``--num-envs`` (64) envs, same settings;
 - ``vbi/SpeedControl-v1`` and ``vbi/Braking-v1`` (their defaults: a 0.1 s decision interval of
-  five 20 ms actuator sub-intervals, rigid-body trucks with payload levels), single and vector,
-  beside ``vbi/SpeedControl-v0`` at the same 0.1 s interval (``--no-v1`` leaves them out).
+  five 20 ms actuator sub-intervals, rigid-body trucks with payload levels) and their v2 ids
+  (the speed-floor governor), single and vector, beside ``vbi/SpeedControl-v0`` at the same
+  0.1 s interval (``--no-v1`` leaves them out).
 
 Targets (issue #3, a 2-core machine): >= 2 000 steps/s single, >= 100 000 env-steps/s for 64
 envs; for the v1 ids >= 2 000 single and >= 50 000 for 64 envs. ``--profile`` prints the
@@ -109,7 +110,7 @@ def main(argv=None) -> int:
         "--backend", default=None, help="solver backend of the core (auto, numpy, numba)"
     )
     parser.add_argument("--profile", action="store_true", help="profile the vector env")
-    parser.add_argument("--no-v1", action="store_true", help="leave the v1 ids out")
+    parser.add_argument("--no-v1", action="store_true", help="leave the v1 and v2 ids out")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args(argv)
     n_envs, interval, seconds = args.num_envs, args.decision_interval, args.seconds
@@ -141,6 +142,8 @@ def main(argv=None) -> int:
             (SPEED_CONTROL_ID, {"decision_interval": 0.1}),
             ("vbi/SpeedControl-v1", {}),
             ("vbi/Braking-v1", {}),
+            ("vbi/SpeedControl-v2", {}),
+            ("vbi/Braking-v2", {}),
         ):
             label = env_id.removeprefix("vbi/") + (" @ 0.1 s" if cfg else "")
             if args.backend is not None:

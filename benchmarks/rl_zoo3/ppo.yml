@@ -1,4 +1,5 @@
-# rl-zoo3 hyperparameters of PPO on the v1 ids: the tuned settings of the v1 benchmark
+# rl-zoo3 hyperparameters of PPO on the v1 ids and their v2 ids: the tuned settings of the
+# v1 benchmark
 # (agents/train_v1.py: HYPERPARAMETERS["ppo"], N_ENVS["ppo"], BUDGETS["ppo"]; the runs there
 # normalise observations, clipped at 10, and rewards). tests/envs/test_rl_clients.py checks that
 # this file stays equal to them.
@@ -24,4 +25,11 @@ vbi/SpeedControl-v1: &ppo_v1
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
 
 vbi/Braking-v1:
+  <<: *ppo_v1
+
+# the v2 ids (v1 with the speed-floor governor): the v1 settings
+vbi/SpeedControl-v2:
+  <<: *ppo_v1
+
+vbi/Braking-v2:
   <<: *ppo_v1

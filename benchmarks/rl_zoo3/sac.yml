@@ -1,4 +1,5 @@
-# rl-zoo3 hyperparameters of SAC on the v1 ids: the tuned settings of the v1 benchmark
+# rl-zoo3 hyperparameters of SAC on the v1 ids and their v2 ids: the tuned settings of the
+# v1 benchmark
 # (agents/train_v1.py: HYPERPARAMETERS["sac"], N_ENVS["sac"], BUDGETS["sac"]; the runs there
 # normalise observations, clipped at 10, not rewards). tests/envs/test_rl_clients.py checks that
 # this file stays equal to them.
@@ -23,4 +24,11 @@ vbi/SpeedControl-v1: &sac_v1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
 vbi/Braking-v1:
+  <<: *sac_v1
+
+# the v2 ids (v1 with the speed-floor governor): the v1 settings
+vbi/SpeedControl-v2:
+  <<: *sac_v1
+
+vbi/Braking-v2:
   <<: *sac_v1

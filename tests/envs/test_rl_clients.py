@@ -25,7 +25,7 @@ import pytest
 import vbi_env  # noqa: F401  (registers the env ids)
 from vbi_env.config import ConfigError
 from vbi_env.envs.config_v1 import ROAD_CLASSES
-from vbi_env.envs.spec import ENV_DEFINITIONS, V1_IDS
+from vbi_env.envs.spec import ACTUATOR_IDS, ENV_DEFINITIONS
 from vbi_env.errors import UnknownKeyError
 
 ALL_IDS = tuple(ENV_DEFINITIONS)
@@ -122,7 +122,7 @@ def test_every_info_entry_is_numeric(env_id, config):
     assert not bad, bad
 
 
-@pytest.mark.parametrize("env_id", V1_IDS)
+@pytest.mark.parametrize("env_id", ACTUATOR_IDS)
 def test_the_road_class_is_a_numeric_index(env_id):
     venv = make_vec(env_id, 3)
     _, info = venv.reset(seed=0, options={"road": ["smooth", "B", "H"]})
@@ -188,7 +188,7 @@ def test_torchrl_on_the_native_vector_env(torchrl, env_id, mode):
     assert rollout["next", "done"].any()
     keys = set(rollout["next"].keys())
     assert {"daf", "speed", "time"} <= keys
-    if env_id in V1_IDS:
+    if env_id in ACTUATOR_IDS:
         assert "road_class_index" in keys
     env.close()
 
@@ -243,8 +243,8 @@ def test_rl_zoo3_files_hold_the_v1_benchmark_settings(algo):
     yaml = pytest.importorskip("yaml")
     train_v1 = pytest.importorskip("agents.train_v1")
     table = yaml.safe_load((ROOT / "benchmarks" / "rl_zoo3" / f"{algo}.yml").read_text())
-    assert sorted(table) == sorted(V1_IDS)
-    for env_id in V1_IDS:
+    assert sorted(table) == sorted(ACTUATOR_IDS)  # the v1 ids and their v2 ids
+    for env_id in ACTUATOR_IDS:
         hp = dict(table[env_id])
         assert hp.pop("n_envs") == train_v1.N_ENVS[algo]
         assert hp.pop("n_timesteps") == train_v1.BUDGETS[algo]

@@ -1,4 +1,4 @@
-"""The ``"preview"`` observation of the actuator control ids: the road ahead as a
+"""The ``"preview"`` observation of the actuator control ids (v1 and v2): the road ahead as a
 vehicle-mounted sensor measures it (docs/envs.md, vbi_env.envs.observation_v1)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pytest
 
 import vbi_env  # noqa: F401
 from vbi_env.envs.observation_v1 import PREVIEW_SCALE, preview_offsets
-from vbi_env.envs.spec import V1_IDS
+from vbi_env.envs.spec import ACTUATOR_IDS, V1_IDS, V2_IDS
 from vbi_env.errors import ConfigError
 
 #: a short deck, 0.2 s decisions, a coarse class-A road (classes A-D drawn)
@@ -54,7 +54,7 @@ def test_the_preview_layout_is_onboard_plus_the_road_ahead():
     np.testing.assert_array_equal(preview_offsets(4, 2.0), [0.5, 1.0, 1.5, 2.0])
 
 
-@pytest.mark.parametrize("env_id", V1_IDS)
+@pytest.mark.parametrize("env_id", ACTUATOR_IDS)
 def test_single_env_preview_is_the_simulators_road_ahead(env_id):
     """Noise-free: each entry is r(x + d_j) - r(x) of the road table, to float32 rounding,
     over whole episodes (the approach, the deck, and beyond the road table's end)."""
@@ -187,7 +187,7 @@ def test_the_default_preview_noise_is_one_millimetre_and_keys_leave_other_modes_
     np.testing.assert_array_equal(a.step(u)[0], b.step(u)[0])
 
 
-@pytest.mark.parametrize("env_id", V1_IDS)
+@pytest.mark.parametrize("env_id", [V1_IDS[0], V2_IDS[1]])
 @pytest.mark.parametrize(
     "key, value, allowed",
     [

@@ -9,10 +9,19 @@ in a sub-interval, the episode's end step is fixed. None of it reads the bridge'
 sub-interval is planned before the bridge advances, and the bridge then advances over all of
 them in one call (:meth:`vbi_env.core.Simulator.advance_piecewise`).
 
+At the speed floor v_min one of two rules (``release``; the envs' ``speed_floor``): *clip*
+(``"clip"``, the v1 ids) limits the achieved acceleration to (v_min - v) / h and leaves the
+actuator state as its step left it (the brakes stay applied while the speed holds);
+*release* (``"release"``, the v2 ids: the speed-floor governor) lands the truck on v_min too,
+but sets the actuator to the forces that do it: the net tyre force N = m a + R(v) (R the
+rolling, drag and grade resistance, N), drive max(N, 0), brake max(-N, 0), command a. At the
+floor a = 0: the brakes are released (none on a level road) and the drive holds the
+resistance, so m a = F_drive - F_brake - R holds in every sub-interval.
+
 :func:`plan_sub_intervals` is the compiled form of that plan: per row and sub-interval the
 same operations, in the same order, as :meth:`LongitudinalActuator.step`, the speed limits,
 the exit search and :func:`~vbi_env.core.kinematics.constant_acceleration`, so that it gives
-the numpy path's floats bit for bit (``tests/core/test_actuation.py``; compiled without
+the numpy path's floats bit for bit (``tests/envs/test_v1_planner.py``; compiled without
 fast-math: no reassociation, no fused multiply-adds). Without numba the caller runs the numpy
 path.
 """
@@ -47,6 +56,7 @@ def _plan(
     never,
     min_speed,
     max_speed,
+    release,
     requested,
     command,
     drive,
@@ -69,12 +79,13 @@ def _plan(
     ``live0`` (B,) rows that take part (not frozen or doomed); ``x``, ``v``, ``k`` (B,) the
     front axle's position (m), speed (m/s) and integrator step; ``end_step``, ``exit_step``
     (B,) int64, updated where the exit falls in a sub-interval (``never``: not yet known);
-    ``command``, ``drive``, ``brake``, ``achieved`` (B,) the actuator state, updated for every
-    row and sub-interval it is live; ``mass``, ``rolling`` (C_rr m g cos grade), ``drag``
-    (1/2 rho C_d A), ``grade`` (m g sin grade) per row (its payload level's actuator);
-    ``drive_gain``, ``brake_gain`` the lags' 1 - exp(-h / tau) and ``max_jerk`` (m/s^3) per
-    row too. Writes ``accel_out``,
-    ``steps_out`` (B, n_sub) and ``x_out``, ``v_out`` (B, n_sub + 1).
+    ``release`` the speed-floor rule (False: clip, True: the governor releases the brake, see
+    the module docstring); ``command``, ``drive``, ``brake``, ``achieved`` (B,) the actuator
+    state, updated for every row and sub-interval it is live; ``mass``, ``rolling``
+    (C_rr m g cos grade), ``drag`` (1/2 rho C_d A), ``grade`` (m g sin grade) per row (its
+    payload level's actuator); ``drive_gain``, ``brake_gain`` the lags' 1 - exp(-h / tau)
+    and ``max_jerk`` (m/s^3) per row too. Writes ``accel_out``, ``steps_out`` (B, n_sub) and
+    ``x_out``, ``v_out`` (B, n_sub + 1).
     """
     nrows = x.shape[0]
     h = sub_steps * dt
@@ -116,11 +127,20 @@ def _plan(
                 a = max(dr - br - grade[b] - rolling[b], 0.0) / m
             if v0 + a * h < 0.0:
                 a = -v0 / h
+            # the speed stays within [min_speed, max_speed] (every episode ends)
+            low = (min_speed - v0) / h
+            if release and a < low:
+                # the speed-floor governor: the forces that land the truck on min_speed
+                a = min(low, (max_speed - v0) / h)
+                net = m * a + resist
+                c = a
+                dr = max(net, 0.0)
+                br = max(-net, 0.0)
+            else:
+                a = min(max(a, low), (max_speed - v0) / h)
             command[b] = c
             drive[b] = dr
             brake[b] = br
-            # the speed stays within [min_speed, max_speed] (every episode ends)
-            a = min(max(a, (min_speed - v0) / h), (max_speed - v0) / h)
             achieved[b] = a
             accel_out[b, j] = a
             # the exit search of the sub-interval (vbi_env.envs.sub_intervals._schedule)

@@ -122,8 +122,8 @@ def _compile_planner() -> float:
     never = np.array([1 << 40], dtype=np.int64)
     actuation.plan_sub_intervals(
         1, 2, 1e-3, np.ones(1, dtype=bool), zero.copy(), one.copy(), np.zeros(1, np.int64),
-        never.copy(), never.copy(), 10.0, 1, int(never[0]), 0.5, 30.0, zero, zero.copy(),
-        zero.copy(), zero.copy(), zero.copy(), 1e4 * one, zero, zero, zero, 0.1 * one,
+        never.copy(), never.copy(), 10.0, 1, int(never[0]), 0.5, 30.0, True, zero,
+        zero.copy(), zero.copy(), zero.copy(), zero.copy(), 1e4 * one, zero, zero, zero, 0.1 * one,
         0.1 * one, 5.0 * one, np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 2)),
         np.zeros((1, 2)),
     )  # fmt: skip

@@ -3,7 +3,9 @@
 ``vbi/Crossing-v0`` (fixed speed), ``vbi/SpeedControl-v0`` (acceleration command) and
 ``vbi/Braking-v0`` (braking effort), the frozen v0 suite (:data:`V0_IDS`), and the v1 control
 tasks ``vbi/SpeedControl-v1`` and ``vbi/Braking-v1`` (:data:`V1_IDS`: a rigid-body truck driven
-through its actuator, road class, payload and initial speed varied per episode), each with a
+through its actuator, road class, payload and initial speed varied per episode) and their v2
+ids ``vbi/SpeedControl-v2`` and ``vbi/Braking-v2`` (:data:`V2_IDS`: the same with the
+speed-floor governor, which releases the brakes at ``min_speed``), each with a
 native numpy-batched vector env (``gymnasium.make_vec(...,
 vectorization_mode="vector_entry_point")``) and an SB3 adapter
 (:func:`vbi_env.envs.sb3.make_sb3_vec_env`). ``import vbi_env`` registers the ids.
@@ -33,10 +35,12 @@ from __future__ import annotations
 from vbi_env.envs.actions import CONTROL_KINDS, ActionMap
 from vbi_env.envs.observation import SPEED_SCALE, ObservationLayout
 from vbi_env.envs.spec import (
+    ACTUATOR_IDS,
     ENV_DEFINITIONS,
     V0_CONTROL_IDS,
     V0_IDS,
     V1_IDS,
+    V2_IDS,
     EnvDefinition,
     env_definition,
     register_envs,
@@ -45,12 +49,14 @@ from vbi_env.envs.task import CrossingGeometry
 from vbi_env.errors import deprecated_aliases
 
 __all__ = [
+    "ACTUATOR_IDS",
     "CONTROL_KINDS",
     "ENV_DEFINITIONS",
     "SPEED_SCALE",
     "V0_CONTROL_IDS",
     "V0_IDS",
     "V1_IDS",
+    "V2_IDS",
     "ActionMap",
     "CrossingGeometry",
     "EnvDefinition",

@@ -1,4 +1,15 @@
-"""``vbi/Braking-v1``: brake a fast rigid-body truck to a target speed, through its actuator."""
+"""``vbi/Braking-v1`` and ``-v2``: brake a fast rigid-body truck to a target speed, by actuator.
+
+Version history (CHANGELOG.md, its versioning policy):
+
+- ``vbi/Braking-v1``: at ``min_speed`` (2 m/s) the achieved acceleration is clipped
+  (``speed_floor = "clip"``): a truck that brakes fully holds 2 m/s exactly while its brakes
+  stay applied (the observation shows the brake force) and its command stays wound down.
+- ``vbi/Braking-v2``: the speed-floor governor (``speed_floor = "release"``): at the floor the
+  brakes are released and the drive holds the resistance, the actuator state is the forces
+  that realise the speed (m a = F_drive - F_brake - R in every sub-interval; docs/model.md
+  §9.1). Everything else, defaults included, as v1.
+"""
 
 from __future__ import annotations
 
@@ -9,13 +20,20 @@ import numpy as np
 from gymnasium.vector import VectorEnv
 
 from vbi_env.envs.actuator_task import ActuatorControlTask
-from vbi_env.envs.config_v1 import BrakingV1Config
+from vbi_env.envs.config_v1 import BrakingV1Config, BrakingV2Config
 from vbi_env.envs.rewards import speed_at_position
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.vector import VBIVectorEnv
 from vbi_env.errors import ConfigError
 
-__all__ = ["BrakingV1Env", "BrakingV1Task", "BrakingV1VectorEnv"]
+__all__ = [
+    "BrakingV1Env",
+    "BrakingV1Task",
+    "BrakingV1VectorEnv",
+    "BrakingV2Env",
+    "BrakingV2Task",
+    "BrakingV2VectorEnv",
+]
 
 
 class BrakingV1Task(ActuatorControlTask):
@@ -99,9 +117,10 @@ class BrakingV1Env(VBIEnv, gym.Env):
     (u = -1: ``max_deceleration`` = 5 m/s^2 requested), u = 0 requests no acceleration (speed
     held), u > 0 drives (u = +1: ``max_acceleration`` = 1 m/s^2 requested). Out-of-range
     actions are clipped; NaN/inf or a wrong shape raise ``ValueError``. The achieved
-    acceleration keeps the speed in [``min_speed``, ``max_speed``] = [2, 25] m/s.
+    acceleration keeps the speed in [``min_speed``, ``max_speed``] = [2, 25] m/s (v1: clipped
+    at the floor, the brakes stay applied; v2: the speed-floor governor releases them).
 
-    **Observation**: as ``vbi/SpeedControl-v1`` (``"full"`` or ``"onboard"``).
+    **Observation**: as ``vbi/SpeedControl-v1`` (``"full"``, ``"onboard"`` or ``"preview"``).
 
     **Reward**: ``time``, ``daf``, ``comfort``, ``jerk`` as ``vbi/SpeedControl-v1`` (T_ref = D
     / ``target_speed``) plus ``target`` = -``target_weight`` · max(v_t - v_target, 0) /
@@ -121,3 +140,28 @@ class BrakingV1VectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/Braking-v1``."""
 
     task_class = BrakingV1Task
+
+
+class BrakingV2Task(BrakingV1Task):
+    """``vbi/Braking-v2``: the v1 task with the speed-floor governor."""
+
+    config_class = BrakingV2Config
+
+
+class BrakingV2Env(BrakingV1Env):
+    """``vbi/Braking-v2``: ``vbi/Braking-v1`` with the speed-floor governor.
+
+    Everything as :class:`BrakingV1Env` (keys, defaults, spaces, reward, ``info``) but
+    ``speed_floor = "release"``: a truck braking into ``min_speed`` (2 m/s) lands on it with
+    the actuator set to the forces that do it (net N = m a + R, drive max(N, 0), brake
+    max(-N, 0), command a); at the floor the brakes are released (none on a level road), the
+    drive holds the resistance and ``info["brake_force"]`` is 0 (docs/model.md §9.1).
+    """
+
+    task_class = BrakingV2Task
+
+
+class BrakingV2VectorEnv(BrakingV1VectorEnv):
+    """Native vector env of ``vbi/Braking-v2``."""
+
+    task_class = BrakingV2Task

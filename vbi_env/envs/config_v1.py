@@ -1,11 +1,13 @@
-"""Configuration of the v1 control tasks (``vbi/SpeedControl-v1``, ``vbi/Braking-v1``).
+"""Configuration of the actuator control tasks: the v1 ids and their v2 ids.
 
 The v1 tasks drive a rigid-body truck (docs/model.md §6) through its longitudinal actuator and
 draw the road class, the payload fraction and the initial speed of every episode from the
 distributions set here (docs/model.md §9, v1). Keys are declared once each with
 :func:`~vbi_env.config.declare.param`, as the v0 keys (:mod:`vbi_env.envs.config`); the v0
 keys the v1 tasks share (bridge, road band, solver, approach, tail, monitors, decision
-interval, episode time) keep their declarations.
+interval, episode time) keep their declarations. The v2 ids (:class:`SpeedControlV2Config`,
+:class:`BrakingV2Config`) are their v1 ids with ``speed_floor = "release"``: the speed-floor
+governor (docs/model.md §9.1).
 """
 
 from __future__ import annotations
@@ -36,8 +38,11 @@ __all__ = [
     "MAX_PREVIEW_POINTS",
     "OBSERVATION_MODES",
     "ROAD_CLASSES",
+    "SPEED_FLOORS",
     "BrakingV1Config",
+    "BrakingV2Config",
     "SpeedControlV1Config",
+    "SpeedControlV2Config",
 ]
 
 #: The road classes an episode may draw ("smooth" or an ISO 8608 letter).
@@ -50,6 +55,8 @@ MAX_PREVIEW_POINTS = 64
 MAX_PREVIEW_DISTANCE = 50.0
 #: Largest road-preview noise (m).
 MAX_PREVIEW_NOISE = 0.1
+#: What happens at ``min_speed``: "clip" the acceleration (v1), or "release" the brake (v2).
+SPEED_FLOORS: tuple[str, ...] = ("clip", "release")
 #: Most distinct payload levels of ``payload_levels`` (one coupled model each).
 MAX_PAYLOAD_LEVELS = 8
 
@@ -159,6 +166,14 @@ class _ActuatorControlConfig(CrossingConfig):
         **_SPEED,
     )
     min_speed: float = inherit(_ControlConfig, "min_speed", dataclass_default=False)
+    speed_floor: str = param(
+        "clip",
+        doc="at `min_speed`: 'clip' the achieved acceleration (the brakes stay applied); "
+        "'release': the governor releases the brakes and the drive holds the speed",
+        choices=SPEED_FLOORS,
+        dataclass_default=False,
+        omit_default=True,
+    )
     max_speed: float = param(
         25.0,
         doc="the speed never exceeds this (the achieved acceleration is limited)",
@@ -382,3 +397,24 @@ class BrakingV1Config(_ActuatorControlConfig):
     def reference_speed(self) -> float:
         """Speed (m/s) of the reference crossing time of the time penalty: the target speed."""
         return self.target_speed
+
+
+_RELEASE = {"default": "release", "omit_default": False, "dataclass_default": False}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpeedControlV2Config(SpeedControlV1Config):
+    """``vbi/SpeedControl-v2``: ``vbi/SpeedControl-v1`` with the speed-floor governor."""
+
+    env_id: ClassVar[str] = "vbi/SpeedControl-v2"
+
+    speed_floor: str = inherit(_ActuatorControlConfig, "speed_floor", **_RELEASE)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BrakingV2Config(BrakingV1Config):
+    """``vbi/Braking-v2``: ``vbi/Braking-v1`` with the speed-floor governor."""
+
+    env_id: ClassVar[str] = "vbi/Braking-v2"
+
+    speed_floor: str = inherit(_ActuatorControlConfig, "speed_floor", **_RELEASE)

@@ -7,18 +7,23 @@ single and vector entry points that Gymnasium loads. (Gymnasium's own
 from it.) :func:`register_envs` registers every id of :data:`ENV_DEFINITIONS` with Gymnasium
 (``import vbi_env`` calls it).
 
->>> from vbi_env.envs.spec import V0_IDS, V1_IDS, env_definition
+>>> from vbi_env.envs.spec import V0_IDS, V1_IDS, V2_IDS, env_definition
 >>> V0_IDS
 ('vbi/Crossing-v0', 'vbi/SpeedControl-v0', 'vbi/Braking-v0')
 >>> V1_IDS
 ('vbi/SpeedControl-v1', 'vbi/Braking-v1')
+>>> V2_IDS
+('vbi/SpeedControl-v2', 'vbi/Braking-v2')
 >>> env_definition("vbi/Braking-v0").control
 'braking'
 
 :data:`V0_IDS` and :data:`V0_CONTROL_IDS` are the frozen v0 suite (the v0 benchmark and its
 table enumerate them); :data:`V1_IDS` are the v1 control tasks (rigid-body trucks through their
-actuator, docs/model.md §9); :data:`ENV_DEFINITIONS` holds every id, v0 and v1, and registers
-them. Former names, kept with a ``DeprecationWarning``: ``ENV_IDS`` (:data:`V0_IDS`),
+actuator, docs/model.md §9); :data:`V2_IDS` are the v1 tasks with the speed-floor governor
+(``speed_floor = "release"``: at ``min_speed`` the brakes are released and the drive holds the
+speed, docs/model.md §9.1), registered beside v1, which stays unchanged;
+:data:`ACTUATOR_IDS` are both. :data:`ENV_DEFINITIONS` holds every id, v0, v1 and v2, and
+registers them. Former names, kept with a ``DeprecationWarning``: ``ENV_IDS`` (:data:`V0_IDS`),
 ``ENV_SPECS``, ``EnvSpec``, ``env_spec``.
 """
 
@@ -30,10 +35,16 @@ import gymnasium
 
 from vbi_env.envs.actions import CONTROL_KINDS
 from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
-from vbi_env.envs.config_v1 import BrakingV1Config, SpeedControlV1Config
+from vbi_env.envs.config_v1 import (
+    BrakingV1Config,
+    BrakingV2Config,
+    SpeedControlV1Config,
+    SpeedControlV2Config,
+)
 from vbi_env.errors import deprecated_aliases
 
 __all__ = [
+    "ACTUATOR_IDS",
     "BRAKING_ID",
     "CROSSING_ID",
     "ENV_DEFINITIONS",
@@ -41,6 +52,7 @@ __all__ = [
     "V0_CONTROL_IDS",
     "V0_IDS",
     "V1_IDS",
+    "V2_IDS",
     "EnvDefinition",
     "env_definition",
     "register_envs",
@@ -137,13 +149,33 @@ ENV_DEFINITIONS: dict[str, EnvDefinition] = {
             "BrakingV1Env",
             "BrakingV1VectorEnv",
         ),
+        EnvDefinition(
+            SpeedControlV2Config,
+            "actuator",
+            "vbi_env.envs.speed_control_v1",
+            "SpeedControlV2Env",
+            "SpeedControlV2VectorEnv",
+        ),
+        EnvDefinition(
+            BrakingV2Config,
+            "actuator",
+            "vbi_env.envs.braking_v1",
+            "BrakingV2Env",
+            "BrakingV2VectorEnv",
+        ),
     )
 }
 
 #: The v1 control tasks (rigid-body trucks through their actuator), in order.
 V1_IDS: tuple[str, ...] = (SpeedControlV1Config.env_id, BrakingV1Config.env_id)
+#: The v2 control tasks (v1 with the speed-floor governor), in order.
+V2_IDS: tuple[str, ...] = (SpeedControlV2Config.env_id, BrakingV2Config.env_id)
+#: Every id driving a rigid-body truck through its actuator (v1 and v2), in order.
+ACTUATOR_IDS: tuple[str, ...] = tuple(
+    i for i, d in ENV_DEFINITIONS.items() if d.control == "actuator"
+)
 #: The v0 ids (the frozen suite), in order.
-V0_IDS: tuple[str, ...] = tuple(i for i in ENV_DEFINITIONS if i not in V1_IDS)
+V0_IDS: tuple[str, ...] = tuple(i for i in ENV_DEFINITIONS if i not in ACTUATOR_IDS)
 #: The id of the fixed-speed crossing.
 CROSSING_ID: str = CrossingConfig.env_id
 #: The id of the speed-control task.

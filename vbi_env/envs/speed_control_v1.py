@@ -1,4 +1,16 @@
-"""``vbi/SpeedControl-v1``: drive a rigid-body truck over the bridge through its actuator."""
+"""``vbi/SpeedControl-v1`` and ``-v2``: drive a rigid-body truck over the bridge by its actuator.
+
+Version history (CHANGELOG.md, its versioning policy):
+
+- ``vbi/SpeedControl-v1``: at ``min_speed`` (2 m/s) the achieved acceleration is clipped
+  (``speed_floor = "clip"``): a truck braking into the floor holds 2 m/s exactly while its
+  brakes stay applied and its command stays wound down (the observation shows the brake
+  force; the request must climb back at the jerk limit before the truck drives on).
+- ``vbi/SpeedControl-v2``: the speed-floor governor (``speed_floor = "release"``): at the
+  floor the brakes are released and the drive holds the resistance, the actuator state is
+  the forces that realise the speed (m a = F_drive - F_brake - R in every sub-interval;
+  docs/model.md §9.1). Everything else, defaults included, as v1.
+"""
 
 from __future__ import annotations
 
@@ -8,12 +20,19 @@ import gymnasium as gym
 from gymnasium.vector import VectorEnv
 
 from vbi_env.envs.actuator_task import ActuatorControlTask
-from vbi_env.envs.config_v1 import SpeedControlV1Config
+from vbi_env.envs.config_v1 import SpeedControlV1Config, SpeedControlV2Config
 from vbi_env.envs.rewards import speed_excess_integral
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.vector import VBIVectorEnv
 
-__all__ = ["SpeedControlV1Env", "SpeedControlV1Task", "SpeedControlV1VectorEnv"]
+__all__ = [
+    "SpeedControlV1Env",
+    "SpeedControlV1Task",
+    "SpeedControlV1VectorEnv",
+    "SpeedControlV2Env",
+    "SpeedControlV2Task",
+    "SpeedControlV2VectorEnv",
+]
 
 
 class SpeedControlV1Task(ActuatorControlTask):
@@ -61,15 +80,19 @@ class SpeedControlV1Env(VBIEnv, gym.Env):
     ``ValueError``. The request is held over the ``decision_interval`` (0.1 s) and passes the
     truck's actuator every ``actuator_interval`` (20 ms): jerk limit 5 m/s^3, drive lag 0.6 s,
     brake lag 0.45 s, rolling resistance (docs/model.md §6). The achieved acceleration is
-    limited so that the speed stays in [``min_speed``, ``max_speed``] = [2, 25] m/s; it drives
-    the body's pitch, whose suspension transfers load between the axles.
+    limited so that the speed stays in [``min_speed``, ``max_speed``] = [2, 25] m/s (v1: the
+    acceleration is clipped at the floor, the brakes stay applied; v2: the speed-floor
+    governor releases them, ``speed_floor``); it drives the body's pitch, whose suspension
+    transfers load between the axles.
 
     **Observation**: ``observation="full"`` (deck deflections and rates at the monitored
     points, vehicle DOFs and velocities, the running amplification R_D / R_S,ref per point, the
     actuator's command, drive and brake force, the achieved acceleration, the payload
-    fraction, position and speed) or ``"onboard"`` (vertical body accelerations above the
-    axles, pitch rate, longitudinal acceleration, position and speed), each entry divided by
-    a fixed scale (:mod:`vbi_env.envs.observation_v1`; names in ``env.observation_layout``);
+    fraction, position and speed), ``"onboard"`` (vertical body accelerations above the
+    axles, pitch rate, longitudinal acceleration, position and speed) or ``"preview"``
+    (onboard plus the road profile 0.5-8 m ahead of the front axle as a vehicle-mounted
+    sensor measures it), each entry divided by a fixed scale
+    (:mod:`vbi_env.envs.observation_v1`; names in ``env.observation_layout``);
     ``sensor_noise`` adds Gaussian noise (in scale units) from the env's generator.
 
     **Reward** (dimensionless, each term in ``info["reward_<name>"]``; T_ref = D /
@@ -93,3 +116,30 @@ class SpeedControlV1VectorEnv(VBIVectorEnv, VectorEnv):
     """Native vector env of ``vbi/SpeedControl-v1``."""
 
     task_class = SpeedControlV1Task
+
+
+class SpeedControlV2Task(SpeedControlV1Task):
+    """``vbi/SpeedControl-v2``: the v1 task with the speed-floor governor."""
+
+    config_class = SpeedControlV2Config
+
+
+class SpeedControlV2Env(SpeedControlV1Env):
+    """``vbi/SpeedControl-v2``: ``vbi/SpeedControl-v1`` with the speed-floor governor.
+
+    Everything as :class:`SpeedControlV1Env` (keys, defaults, spaces, reward, ``info``) but
+    ``speed_floor = "release"``: when a sub-interval would end below ``min_speed`` (2 m/s),
+    the actuator is set to the forces that land the truck on ``min_speed``: the net tyre force
+    N = m a + R (R the rolling, drag and grade resistance), drive max(N, 0), brake max(-N, 0),
+    the command the achieved acceleration. At the floor the brakes are released (none on a
+    level road), the drive holds the resistance and ``info["brake_force"]`` is 0
+    (docs/model.md §9.1).
+    """
+
+    task_class = SpeedControlV2Task
+
+
+class SpeedControlV2VectorEnv(SpeedControlV1VectorEnv):
+    """Native vector env of ``vbi/SpeedControl-v2``."""
+
+    task_class = SpeedControlV2Task

@@ -47,8 +47,15 @@ def actuator_constants(actuators: list[LongitudinalActuator], h: float) -> np.nd
 
 
 def _actuate(task, live: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
-    """Advance the actuators of ``live`` rows by h (s); return the held accelerations (B,)."""
+    """Advance the actuators of ``live`` rows by h (s); return the held accelerations (B,).
+
+    The speed stays within [``min_speed``, ``max_speed``]; at the floor ``speed_floor``
+    decides: ``"clip"`` limits the acceleration alone, ``"release"`` (the speed-floor
+    governor, :mod:`vbi_env.core.actuation`) sets the actuator to the forces that land the
+    truck on ``min_speed``: net N = m a + R(v), drive max(N, 0), brake max(-N, 0), command a.
+    """
     c = task.config
+    release = c.speed_floor == "release"
     a = np.zeros(task.batch)
     for k, _, rows in task.simulators.groups(np.flatnonzero(live)):
         act = task.actuators[k]
@@ -61,10 +68,18 @@ def _actuate(task, live: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
         )
         new = act.step(state, task.requested[rows], h)
         # the speed stays within [min_speed, max_speed] (every episode ends)
-        acc = np.clip(new.acceleration, (c.min_speed - v[rows]) / h, (c.max_speed - v[rows]) / h)
-        task.command[rows] = new.command
-        task.drive_force[rows] = new.drive_force
-        task.brake_force[rows] = new.brake_force
+        low = (c.min_speed - v[rows]) / h
+        acc = np.clip(new.acceleration, low, (c.max_speed - v[rows]) / h)
+        command, drive, brake = new.command, new.drive_force, new.brake_force
+        floor = new.acceleration < low
+        if release and floor.any():  # the governor: the forces that land on min_speed
+            net = act.mass * acc + act.resistance(v[rows])
+            command = np.where(floor, acc, command)
+            drive = np.where(floor, np.maximum(net, 0.0), drive)
+            brake = np.where(floor, np.maximum(-net, 0.0), brake)
+        task.command[rows] = command
+        task.drive_force[rows] = drive
+        task.brake_force[rows] = brake
         task.acceleration[rows] = acc
         a[rows] = acc
     return a
@@ -144,6 +159,7 @@ def _plan_compiled(task, still, x, v, k) -> list[tuple[np.ndarray, ...]]:
         NEVER,
         float(c.min_speed),
         float(c.max_speed),
+        c.speed_floor == "release",
         task.requested,
         task.command,
         task.drive_force,

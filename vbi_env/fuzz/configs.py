@@ -4,7 +4,8 @@ Short decks, coarse meshes, few road harmonics, short episodes: each generator d
 configuration from a :class:`numpy.random.Generator` (:mod:`vbi_env.fuzz.mutations` then breaks
 some). The v1 ids (:func:`random_v1_env_kwargs`) drive a rigid-body vehicle preset and draw
 their road classes, payload levels, speed bounds, actuator interval, observation mode (and the
-road preview's keys), sensor noise and reward weights as well.
+road preview's keys), sensor noise, speed-floor rule and reward weights as well (their v2 ids
+alike).
 """
 
 from __future__ import annotations
@@ -14,8 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from vbi_env.envs import V1_IDS
-from vbi_env.envs.config_v1 import OBSERVATION_MODES, ROAD_CLASSES, BrakingV1Config
+from vbi_env.envs import ACTUATOR_IDS, ENV_DEFINITIONS
+from vbi_env.envs.config_v1 import (
+    OBSERVATION_MODES,
+    ROAD_CLASSES,
+    SPEED_FLOORS,
+    BrakingV1Config,
+)
 from vbi_env.envs.spec import CROSSING_ID, SPEED_CONTROL_ID
 
 __all__ = [
@@ -239,7 +245,7 @@ def random_simulate(rng: np.random.Generator) -> dict[str, Any]:
 
 def random_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any]:
     """Draw valid ``gymnasium.make`` keyword arguments of ``env_id`` with short episodes."""
-    if env_id in V1_IDS:
+    if env_id in ACTUATOR_IDS:  # the v1 ids and their v2 ids
         return random_v1_env_kwargs(rng, env_id)
     solver = random_solver(rng)
     dt = solver["dt"]
@@ -310,7 +316,7 @@ _V1_ARTICULATED = ("hs20-44", "five-axle-semitrailer")
 
 
 def random_v1_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any]:
-    """Draw valid ``gymnasium.make`` keyword arguments of a v1 id with short episodes."""
+    """Draw valid ``gymnasium.make`` keyword arguments of a v1 or v2 id with short episodes."""
     solver = random_solver(rng)
     solver.pop("initial_state", None)  # logic-control: independent axles only
     dt = solver["dt"]
@@ -345,7 +351,7 @@ def random_v1_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any
     out["approach_length"] = float(rng.uniform(0.0, 10.0))  # the defaults' 30-50 m: long
     if rng.random() < 0.3:
         out["tail_time"] = float(rng.uniform(0.0, 0.3))
-    braking = env_id == BrakingV1Config.env_id
+    braking = issubclass(ENV_DEFINITIONS[env_id].config_class, BrakingV1Config)
     lo = float(rng.uniform(12.0, 20.0) if braking else rng.uniform(3.0, 12.0))
     out["initial_speed_range"] = [lo, lo + float(rng.uniform(0.0, 5.0))]
     if rng.random() < 0.2:
@@ -361,6 +367,8 @@ def random_v1_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any
             out["preview_noise"] = float(rng.uniform(0.0, 0.01))
     if rng.random() < 0.2:
         out["sensor_noise"] = float(rng.uniform(0.0, 0.5))
+    if rng.random() < 0.2:  # the other speed-floor rule than the id's default
+        out["speed_floor"] = str(rng.choice(SPEED_FLOORS))
     weights = ["time_weight", "daf_weight", "comfort_weight", "jerk_weight"]
     weights.append("target_weight" if braking else "speed_limit_weight")
     for key in weights:

@@ -38,7 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from vbi_env.core import CrossingResult, DtWarning, simulate
-from vbi_env.envs import ENV_DEFINITIONS, V1_IDS
+from vbi_env.envs import ACTUATOR_IDS, ENV_DEFINITIONS
 from vbi_env.fuzz.cases import TARGETS, Case, cases
 from vbi_env.fuzz.configs import small_bridge
 from vbi_env.fuzz.options import check_pins, check_refusal, random_options
@@ -196,7 +196,7 @@ def _run_env(case: Case, rng: np.random.Generator, n_steps: int) -> Outcome:
         env = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **kw)
         batch = 2
     out = Outcome("ok")
-    v1 = env_id in V1_IDS
+    v1 = env_id in ACTUATOR_IDS  # the v1 ids and their v2 ids take the reset pins
     try:
         obs, info = _reset(env, rng, v1, out, seed=case.seed)
         _check_obs(env, obs, batch)
