@@ -27,10 +27,7 @@ import numpy as np
 
 from agents.suite_v1 import ROADS, episode_seeds
 
-try:  # DEV: until the v2 ids land
-    from vbi_env.envs import V2_IDS
-except ImportError:  # pragma: no cover
-    V2_IDS = ("vbi/SpeedControl-v1", "vbi/Braking-v1")
+from vbi_env.envs import V2_IDS
 
 __all__ = [
     "FULL_V2",
