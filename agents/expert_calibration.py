@@ -315,8 +315,8 @@ def calibrate_braking_expert(
 
     The expert reads only the speed and the position, which both observation modes hold
     alike, so one mode decides (``observation``). Returns the JSON record: the grid, the
-    best parameters, their mean return, its target-met fraction and the best constant
-    speed's mean return (grid 3 ... 15 m/s) on the same episodes.
+    best parameters, their mean return and the best constant speed's mean return (grid
+    3 ... 15 m/s) on the same episodes, with the fraction of episodes the expert beats it on.
     """
     say = log or (lambda m: None)
     t0 = time.perf_counter()
@@ -356,7 +356,8 @@ def calibrate_braking_expert(
         "best_return": float(ret[k].mean()),
         "best_return_se": float(ret[k].std(ddof=1) / np.sqrt(n)),
         "returns": {
-            f"{a:g},{b:g},{c:g}": float(r) for (a, b, c), r in zip(combos, ret.mean(1), strict=True)
+            ",".join(f"{x:g}" for x in c): float(r)
+            for c, r in zip(combos, ret.mean(1), strict=True)
         },
         "best_constant": {"speed": speeds[jb], "return": float(const[:, jb].mean())},
         "wins_over_best_constant": float(np.mean(ret[k] > const[:, jb])),

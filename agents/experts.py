@@ -51,11 +51,15 @@ HOLD_TIME = 1.0
 #: the committed calibration of :class:`SpeedControlExpert` (see :mod:`agents.expert_calibration`)
 SPEED_CONTROL_DATA = Path(__file__).resolve().parent / "data" / "speed_control_expert.json"
 #: the braking expert's defaults, chosen on validation seeds (agents/data/braking_expert.json)
+#: (the grid's best of 192 on 200 validation episodes: mean return -5.445 against -5.622 of
+#: the best constant speed, 8 m/s, better on 70.5 % of them). With deceleration 1 m/s^2 the
+#: braking starts at once on the default config: from 18-24 m/s to 7.5 m/s over the 70 m
+#: before the lead point needs 1.9-3.7 m/s^2 (2 m/s^2 scores the same within 0.004).
 BRAKING_DEFAULTS: dict[str, float] = {
-    "deceleration": 3.0,
-    "margin": 0.25,
-    "lead": 4.0,
-    "release_time": 0.6,
+    "deceleration": 1.0,
+    "margin": 0.5,
+    "lead": 6.0,
+    "release_time": 0.9,
 }
 #: per observation mode: the channel groups (name patterns of the layout) whose log-RMS over
 #: the estimation window are the roughness features (SI units: m/s, rad/s, m/s^2)
