@@ -176,7 +176,7 @@ class NumpyBackend:
         e = roads.forcing(
             coef.positions[0] if shared else coef.positions,
             -model.contact_stiffness,
-            -model.contact_damping * v[0 if shared else slice(None), :, None],
+            -model.contact_damping * (coef.axle_speed[0] if shared else coef.axle_speed),
             per_profile=not shared,
         )
         events = None

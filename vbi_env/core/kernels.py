@@ -204,13 +204,16 @@ def model_arrays(model, moments: bool = True) -> tuple | None:
     """Return the per-model constants of the kernel, in the order of its parameters, or None.
 
     None when the kernel does not cover the model (the simulator then takes the numpy
-    path). Small per-axle constants are tuples: their length (the axle count) is a
+    path): a traffic of several vehicles with their own kinematics (:mod:`vbi_env.core.traffic`)
+    is one. Small per-axle constants are tuples: their length (the axle count) is a
     compile-time constant of the kernel, and their values stay in registers. ``moments=False``: the
     monitored outputs are the deflections only (n_mon instead of 2 n_mon), a smaller kernel
     for callers that never read the bending moments (the envs).
     """
     v = model.vehicle
     n = model.n_axles
+    if getattr(v, "traffic", False):  # per-vehicle kinematics: the numpy path only
+        return None
     rigid = bool(getattr(v, "rigid", False))
     if rigid:
         dphi, dgam, dgv, dcz, dby, dbt, dbf = _dense_vehicle(model)

@@ -124,6 +124,9 @@ class StepCoefficients:
     residual: np.ndarray | None  # (Bk, m+1, n, 2 n_mon) dropped modes' static ILs, or None
     positions: np.ndarray  # (Bk, m+1, n) axle path positions (road coordinate)
     on_deck: np.ndarray  # (Bk, m+1, n)
+    #: (Bk, m+1, n) or (Bk, m+1, 1) speed of each axle (m/s): one vehicle's speed, broadcast
+    #: over its axles; per axle in a traffic (vbi_env.core.traffic)
+    axle_speed: np.ndarray | None = None
 
 
 class CoupledModel:
@@ -418,6 +421,45 @@ class CoupledModel:
         x = np.where(path < 0.0, np.maximum(x, np.nextafter(L, np.inf)), x)
         return np.where(path > L, np.minimum(x, -np.finfo(float).smallest_subnormal), x)
 
+    def axle_positions(self, x_front, time, direction: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Return the path (m) and deck (m) coordinates of the axles, (..., n) each.
+
+        From the front-axle path position ``x_front`` (m, shape (...)); ``time`` (s, the same
+        shape) is unused here: a traffic model (:mod:`vbi_env.core.traffic`) places its
+        vehicles from the time instead. ``direction`` +1 or -1 (:meth:`deck_position`).
+        """
+        P = np.asarray(x_front, dtype=float)[..., None] - self.vehicle.axle_offsets
+        return P, self.deck_position(P, direction)
+
+    def axle_speeds(self, speed, time) -> np.ndarray:
+        """Return the speed of each axle (m/s), (..., 1): the vehicle's ``speed`` (...)."""
+        return np.asarray(speed)[..., None]
+
+    def deck_slopes(self, dphi: np.ndarray, direction: int = 1) -> np.ndarray:
+        """Return d/dx along the path of the mode shapes' slopes ``dphi`` (..., n, K).
+
+        d/dt w(x(t)) = w' dx/dt, with dx/dt = -v in reverse.
+        """
+        return -dphi if direction != 1 else dphi
+
+    def known_vehicle_forces(self, time, accel, lead: tuple[int, ...]) -> np.ndarray:
+        """Return the known forces on the vehicle DOFs (N, N m), shape (*lead, nv).
+
+        Engine excitation at ``time`` (s) and the load transfer (independent axles) or pitch
+        moments (rigid bodies) of the longitudinal acceleration ``accel`` (m/s^2 or None).
+        """
+        fv = np.zeros((*lead, self.nv))
+        body = self.vehicle.body_dof
+        if self.rigid:  # pitch moments of the longitudinal acceleration (docs/model.md §6)
+            if accel is not None and np.any(accel):
+                fv += self.vehicle.pitch_moment(np.broadcast_to(accel, lead))
+        else:
+            if self.vehicle.has_engine:
+                fv[..., body] += self.vehicle.engine_forces(time)
+            if accel is not None and np.any(accel):
+                fv[..., body] += self.vehicle.load_transfer(accel)
+        return fv
+
     def coefficients(self, x_front, speed, time, accel, direction: int = 1) -> StepCoefficients:
         """Coefficients for steps j = 0..m from kinematics arrays of shape (Bk, m+1).
 
@@ -425,14 +467,13 @@ class CoupledModel:
         ``speed`` (m/s), ``time`` (s), ``accel`` (m/s^2, for the braking load transfer; held
         over each step interval), ``direction`` +1 (towards increasing deck x) or -1.
         """
-        K, n, nv, S = self.n_modes, self.n_axles, self.nv, self.state_size
-        P = x_front[..., None] - self.vehicle.axle_offsets  # (Bk, m1, n) path coordinates
-        X = self.deck_position(P, direction)
+        K, n, S = self.n_modes, self.n_axles, self.state_size
+        P, X = self.axle_positions(x_front, time, direction)  # (Bk, m1, n)
         phi, dphi, il, on = self.shapes_at(X)
-        if direction != 1:
-            dphi = -dphi  # d/dt w(x(t)) = w' dx/dt with dx/dt = -v
+        dphi = self.deck_slopes(dphi, direction)
         kc, cc = self.contact_stiffness, self.contact_damping
-        v = speed[..., None, None]
+        axle_speed = self.axle_speeds(speed, time)
+        v = axle_speed[..., None]
         lead = X.shape[:-1]
         E = np.zeros((*lead, n, S))
         E[..., :K] = -(kc[:, None] * phi + cc[:, None] * v * dphi)
@@ -453,16 +494,7 @@ class CoupledModel:
         # known forces: static axle loads on the deck, engine, braking load transfer
         W = self.static_loads
         fb = -np.einsum("...nk,n->...k", phi, W)
-        fv = np.zeros((*lead, nv))
-        body = self.vehicle.body_dof
-        if self.rigid:  # pitch moments of the longitudinal acceleration (docs/model.md §6)
-            if accel is not None and np.any(accel):
-                fv += self.vehicle.pitch_moment(np.broadcast_to(accel, lead))
-        else:
-            if self.vehicle.has_engine:
-                fv[..., body] += self.vehicle.engine_forces(time)
-            if accel is not None and np.any(accel):
-                fv[..., body] += self.vehicle.load_transfer(accel)
+        fv = self.known_vehicle_forces(time, accel, lead)
         fb_sum = fb[:, :-1] + fb[:, 1:]
         fv_sum = fv[:, :-1] + fv[:, 1:]
         g = np.empty((*fb_sum.shape[:-1], S))
@@ -487,6 +519,7 @@ class CoupledModel:
             residual=residual,
             positions=P,
             on_deck=on,
+            axle_speed=axle_speed,
         )
 
     def deck_loads(self, T: np.ndarray) -> np.ndarray:
@@ -495,29 +528,34 @@ class CoupledModel:
         return (W - T) if self.interaction else np.broadcast_to(W, T.shape)
 
     def monitored(
-        self, s: np.ndarray, T: np.ndarray, x_front: np.ndarray, direction: int = 1
+        self,
+        s: np.ndarray,
+        T: np.ndarray,
+        x_front: np.ndarray,
+        direction: int = 1,
+        time: np.ndarray | None = None,
     ) -> np.ndarray:
         """Return the deflection (m) and bending moment (N m) at the monitors, (B, 2 n_mon).
 
-        For states s (B, S), forces T (B, n) and front-axle path positions (B,), statically
-        corrected.
+        For states s (B, S), forces T (B, n) and front-axle path positions (B,) (or, for a
+        traffic model, the time (s) (B,)), statically corrected.
         """
         rows = np.concatenate([self.deflection_rows, self.moment_rows])
         out = s[:, self.iq] @ rows.T
         if self.static_correction:
-            P = np.asarray(x_front, dtype=float)[:, None] - self.vehicle.axle_offsets
-            X = self.deck_position(P, direction)
+            _, X = self.axle_positions(x_front, time, direction)
             phi, _, il, _ = self.shapes_at(X)
             res = il + phi @ self.residual_map  # (B, n, 2 nm)
             out += np.einsum("bnc,bn->bc", res, self.deck_loads(T))
         return out
 
-    def road_forcing(self, road_r: np.ndarray, road_slope: np.ndarray, speed) -> np.ndarray:
-        """Return e = -k r - c v r' per axle (N); inputs (B, m1, n), speed (B|1, m1)."""
-        return -(
-            self.contact_stiffness * road_r
-            + self.contact_damping * np.asarray(speed)[..., None] * road_slope
-        )
+    def road_forcing(self, road_r: np.ndarray, road_slope: np.ndarray, axle_speed) -> np.ndarray:
+        """Return e = -k r - c v r' per axle (N).
+
+        ``road_r``, ``road_slope`` (..., n); ``axle_speed`` (m/s) broadcasting against them
+        (:meth:`axle_speeds`: (..., 1) for one vehicle, (..., n) in a traffic).
+        """
+        return -(self.contact_stiffness * road_r + self.contact_damping * axle_speed * road_slope)
 
     # ------------------------------------------------------------------ states
     def equilibrium_state(self, batch: int, road_r: np.ndarray) -> np.ndarray:

@@ -44,6 +44,7 @@ from vbi_env.core.response import (
 )
 from vbi_env.core.road import RoadModel, RoadProfile
 from vbi_env.core.simulator import Simulator
+from vbi_env.core.traffic import check_traffic_arguments, traffic_case
 
 __all__ = [
     "DEFAULT_BLAS_THREADS",
@@ -122,7 +123,8 @@ class CrossingResult:
         True where a wheel lost contact (its tyre compression reached zero or went tensile),
         shape (B,).
     speed : float
-        The constant speed (m/s).
+        The constant speed (m/s); with ``traffic``, the first entry's speed at t = 0 (m/s,
+        its magnitude).
     model_info : dict
         The coupled model: ``modes``, ``full_model``, ``highest_mode_hz`` (Hz),
         ``state_size``.
@@ -145,7 +147,8 @@ class CrossingResult:
         Vertical acceleration of the body above each axle (m/s^2), (B, N_r, n)
         (``"vehicle"``).
     position : numpy.ndarray or None
-        Front-axle position (m, 0 at the deck entrance), (B, N_r).
+        Front-axle path position (m, 0 at the deck entrance; with ``traffic``, the first
+        entry's front axle along its path), (B, N_r).
     vehicle_acceleration : numpy.ndarray or None
         Acceleration of every vehicle DOF (m/s^2; rad/s^2 for a pitch DOF; upward, the DOFs
         of ``vehicle_displacement``), (B, N_r, n_v) (``record`` entry
@@ -157,7 +160,8 @@ class CrossingResult:
         Road elevation under each axle (m, upward; the profile the solver uses, tyre patch
         filter included), (B, N_r, n) (``"contact_response"``).
     axle_vehicle : numpy.ndarray
-        Index of the vehicle of each axle (0: the front one; all 0 for one vehicle), (n,).
+        Index of the vehicle of each axle (0: the front one; all 0 for one vehicle; with
+        ``traffic``, the vehicles in entry order, a platoon's members one by one), (n,).
     static_axle_loads : numpy.ndarray
         Static axle loads (N, front to rear), (n,).
     """
@@ -268,6 +272,7 @@ def simulate(
     speed: float = 10.0,
     *,
     headway=None,
+    traffic=None,
     seeds=None,
     profiles: Sequence[RoadProfile] | None = None,
     approach_length: float = 0.0,
@@ -301,6 +306,16 @@ def simulate(
         With a list of vehicles: the n - 1 gaps (m, one number: every gap), rear axle to the
         next front axle; ``vehicle=[v1, v2], headway=[h]`` is the platoon table
         ``{"vehicles": [v1, v2], "headway": [h]}``.
+    traffic : sequence of mapping, optional
+        Vehicles of any kind, each with its own start and motion, instead of ``vehicle``,
+        ``speed``, ``approach_length`` and ``direction`` (which then stay at their defaults):
+        ``[{"vehicle": v, "position": x0, "speed": v0, "acceleration": a}, ...]`` with x0 the
+        deck coordinate of the front axle at t = 0 (m; on the deck or beyond either end), v0
+        the signed speed (m/s; < 0 drives towards x = 0, facing that way) and a the constant
+        acceleration along the direction of travel (m/s^2, default 0; < 0 brakes, with the
+        stop rule). The run ends when every vehicle has left the deck or stopped, plus
+        ``tail_time``; R_S (the DAF's denominator) is the static response of the same
+        traffic along the same paths (docs/model.md §13, :mod:`vbi_env.core.traffic`).
     seeds : int or sequence of int, optional
         Each seed s draws its road from ``numpy.random.default_rng(s)`` (default:
         ``seeds=0``), one crossing per seed.
@@ -368,10 +383,13 @@ def simulate(
     if blas_threads is not None:
         blas_threads = check_int("blas_threads", blas_threads, low=1)
     vehicle = with_headway(vehicle, headway)
+    if traffic is not None:
+        check_traffic_arguments(vehicle, speed, approach_length, direction)
     with blas_limit(blas_threads):
         return _simulate(
             bridge,
             vehicle,
+            traffic,
             road,
             speed,
             seeds,
@@ -396,6 +414,7 @@ _SIMULATE_ARGS = tuple(name for name in inspect.signature(simulate).parameters i
 def _simulate(
     bridge,
     vehicle,
+    traffic,
     road,
     speed,
     seeds,
@@ -430,7 +449,8 @@ def _simulate(
     chunk_steps = check_int("chunk_steps", chunk_steps, low=1, high=MAX_CHUNK_STEPS)
     if progress is not None and not callable(progress):
         raise ConfigError(f"progress = {progress!r} is not allowed: must be a callable or None")
-    model = build_model(bridge, vehicle, solver, scen.monitor)
+    case = None if traffic is None else traffic_case(bridge, traffic, solver, scen.monitor)
+    model = build_model(bridge, vehicle, solver, scen.monitor) if case is None else case.model
     check_monitors(model)
     sigmas = noise_levels(noise, model)
     road_model = road if isinstance(road, RoadModel) else RoadModel(RoadConfig.coerce(road))
@@ -442,21 +462,24 @@ def _simulate(
         profiles = _check_profiles(profiles, road_model)
         seed_list = [-1] * len(profiles)
     B = len(seed_list)
-    plan = plan_crossing(
-        model,
-        road_model,
-        speed=scen.speed,
-        approach_length=scen.approach_length,
-        tail_time=scen.tail_time,
-        batch=B,
-    )
+    if case is None:
+        plan = plan_crossing(
+            model,
+            road_model,
+            speed=scen.speed,
+            approach_length=scen.approach_length,
+            tail_time=scen.tail_time,
+            batch=B,
+        )
+        start, speed, direction = -scen.approach_length, scen.speed, scen.direction
+    else:  # a traffic (docs/model.md §13): the one-vehicle crossing, or a TrafficModel
+        plan = case.plan(road_model, scen.tail_time, B)
+        start, speed, direction = case.start, case.speed, case.direction
     N = plan.steps
     if profiles is None:
         profiles = [road_model.sample(np.random.default_rng(s)) for s in seed_list]
-    sim = Simulator(
-        model, road_model, B, x_min=plan.x_min, x_max=plan.x_max, direction=scen.direction
-    )
-    sim.reset(profiles, -scen.approach_length, scen.speed)
+    sim = Simulator(model, road_model, B, x_min=plan.x_min, x_max=plan.x_max, direction=direction)
+    sim.reset(profiles, start, speed)
 
     hist: dict[str, list[np.ndarray]] = {}
 
@@ -497,7 +520,7 @@ def _simulate(
         max_static_moment=run.static_moment.copy(),
         min_contact_force=run.min_contact_force.copy(),
         lift_off=run.lift_off.copy(),
-        speed=scen.speed,
+        speed=scen.speed if case is None else case.traffic.entries[0].speed_magnitude,
         model_info=model.describe(),
         axle_vehicle=model.vehicle.axle_vehicle.copy(),
         static_axle_loads=np.array(model.static_loads, dtype=float),
@@ -546,7 +569,7 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
         qdd = -(m.omega**2) * q - 2 * m.zeta * m.omega * qd + fb
         keep("acceleration", (qdd @ m.deflection_rows.T)[None])
     if "bending_moment" in rec:
-        moment = m.monitored(sim.s, sim.T, sim.x, sim.direction)[:, m.n_monitor :]
+        moment = m.monitored(sim.s, sim.T, sim.x, sim.direction, time=sim.time)[:, m.n_monitor :]
         keep("bending_moment", moment[None])
     if "static_deflection" in rec:
         keep("static_deflection", np.abs(coef.static_deflection[:, 0])[None] + np.zeros((1, B, 1)))
@@ -561,8 +584,8 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
             keep("body_acceleration", (acc @ m.vehicle.body_point_map.T)[None])
         else:
             keep("body_acceleration", acc[None][..., m.vehicle.body_dof])
-    if "position" in rec:
-        keep("position", sim.x[None].copy())
+    if "position" in rec:  # the (first vehicle's) front axle's path position
+        keep("position", coef.positions[None, :, 0, 0].copy())
     if "vehicle_acceleration" in rec:
         keep(
             "vehicle_acceleration",

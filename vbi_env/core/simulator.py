@@ -158,11 +158,12 @@ class Simulator:
         st.accel[idx] = 0.0
         st.running.reset(idx)
         sub = self.roads.view(idx) if index is not None else self.roads
-        X = st.x[idx][:, None] - m.vehicle.axle_offsets  # (b, n)
+        t0 = self.time[idx]
+        X, X_deck = m.axle_positions(st.x[idx], t0, self.direction)  # (b, n) path, deck
         r, dr = sub.evaluate(X, per_profile=True)
         s = m.equilibrium_state(len(idx), r)
         if self.logic_control:
-            phi, _, _, on = m.shapes_at(m.deck_position(X, self.direction))
+            phi, _, _, on = m.shapes_at(X_deck)
             for i in range(m.n_axles):
                 rows = np.flatnonzero(on[:, i])
                 if len(rows):
@@ -178,14 +179,14 @@ class Simulator:
             None,
             self.direction,
         )
-        e = m.road_forcing(r, dr, st.speed[idx])
+        e = m.road_forcing(r, dr, m.axle_speeds(st.speed[idx], t0))
         st.T[idx] = np.einsum("bns,bs->bn", coef.E[:, 0], s) + e
         st.w_prev[idx] = s - np.einsum("bsn,bn->bs", coef.G[:, 0], st.T[idx])
         # step-0 statics count towards the maxima (zero unless an axle starts on the deck)
         st.running.static_deflection[idx] = np.abs(coef.static_deflection[:, 0])
         st.running.static_moment[idx] = np.abs(coef.static_moment[:, 0])
         st.running.min_contact_force[idx] = m.static_loads - st.T[idx]
-        st.monitored[idx] = m.monitored(s, st.T[idx], st.x[idx], self.direction)
+        st.monitored[idx] = m.monitored(s, st.T[idx], st.x[idx], self.direction, time=t0)
 
     # ------------------------------------------------------------------ advance
     def advance(self, m_steps: int, accel=None, record=frozenset(), rows=None) -> ChunkResponse:
