@@ -187,19 +187,48 @@ def controller_of_task(
         env.close()
 
 
+def _check_hold(hold: Any) -> int:
+    if isinstance(hold, bool) or not isinstance(hold, int | np.integer) or hold < 1:
+        raise ValueError(f"hold = {hold!r} is not allowed: must be an integer >= 1 (decisions)")
+    return int(hold)
+
+
 class SetPointPolicy:
     """An action policy ``policy(obs) -> u (n, 1)`` from a set-point policy and a controller
-    (:func:`set_point_policy`); forwards ``reset(n)`` and ``record`` of the set-point policy."""
+    (:func:`set_point_policy`); forwards ``record`` of the set-point policy.
 
-    def __init__(self, policy: Callable[[np.ndarray], Any], controller: SetPointController):
+    The set-point policy is asked every ``hold`` calls (decisions), the controller acts on
+    every call: ``reset(n)`` (which :func:`agents.rollout_v1.run_batch` calls after each batch
+    reset; it forwards the set-point policy's own ``reset``) starts a new block, as does a
+    batch of another size.
+    """
+
+    def __init__(
+        self,
+        policy: Callable[[np.ndarray], Any],
+        controller: SetPointController,
+        hold: int = 1,
+    ):
         self.set_point_policy = policy
         self.controller = controller
+        self.hold = _check_hold(hold)
         self.record = getattr(policy, "record", {})
-        if callable(getattr(policy, "reset", None)):
-            self.reset = policy.reset
+        self._calls = 0
+        self._held: np.ndarray | None = None
+
+    def reset(self, n: int) -> None:
+        """Start new episodes (of ``n`` rows): the next call asks the set-point policy."""
+        self._calls, self._held = 0, None
+        if callable(getattr(self.set_point_policy, "reset", None)):
+            self.set_point_policy.reset(n)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return self.controller(self.set_point_policy(obs), obs)
+        n = np.asarray(obs).shape[0]
+        if self._held is None or self._held.shape[0] != n or self._calls % self.hold == 0:
+            self._held = np.asarray(self.set_point_policy(obs), dtype=float).reshape(n, -1)
+            self._calls = 0
+        self._calls += 1
+        return self.controller(self._held, obs)
 
 
 def set_point_policy(
@@ -209,6 +238,7 @@ def set_point_policy(
     *,
     config: Mapping[str, Any] | None = None,
     bounds: tuple[float, float] | None = None,
+    hold: int = 1,
 ) -> SetPointPolicy:
     """The action policy of a set-point policy, for the v1 suite.
 
@@ -224,13 +254,15 @@ def set_point_policy(
         Other env config keys of the episodes (e.g. the actuator's accelerations).
     bounds : (float, float), optional
         The set-point range (m/s); default :data:`SET_POINT_RANGES` of the task.
+    hold : int
+        Decisions per set point (the policy is asked every ``hold`` decisions).
 
     Returns
     -------
     SetPointPolicy
         ``policy(obs) -> actions (n, 1) float32 in [-1, 1]``.
     """
-    return SetPointPolicy(policy, controller_of_task(task, observation, config, bounds))
+    return SetPointPolicy(policy, controller_of_task(task, observation, config, bounds), hold)
 
 
 def _wrapper_class() -> type:
@@ -243,13 +275,19 @@ def _wrapper_class() -> type:
         """An SB3 ``VecEnv`` whose actions are set points (see :mod:`agents.set_point`).
 
         Wraps a ``VecEnv`` of a v1 task that returns raw observations (below ``VecNormalize``);
-        the action space stays Box([-1, 1]^1); each step's set points are turned into env
-        actions with the last observation (after an episode's end: the next one's first).
+        the action space stays Box([-1, 1]^1). One step of this env holds the set points for
+        ``hold`` decisions of the inner env, the controller acting on each decision's
+        observation (the first: the last observation returned); its reward is the sum of
+        theirs. A sub-env whose episode ends within the block returns ``done`` with that
+        episode's reward, ``info`` and ``terminal_observation``; the next episode (autoreset)
+        gets the action 0 (hold its initial speed) for the rest of the block, its rewards
+        not counted, and its observation after the block is returned as its first.
         """
 
-        def __init__(self, venv: Any, controller: SetPointController):
+        def __init__(self, venv: Any, controller: SetPointController, hold: int = 1):
             super().__init__(venv)
             self.controller = controller
+            self.hold = _check_hold(hold)
             self._obs: np.ndarray | None = None
             self._set_points: np.ndarray | None = None
 
@@ -264,9 +302,24 @@ def _wrapper_class() -> type:
             self.venv.step_async(self.controller(actions, self._obs))
 
         def step_wait(self):
-            obs, reward, done, infos = self.venv.step_wait()
+            n = self.num_envs
+            total = np.zeros(n, dtype=np.float32)
+            ended = np.zeros(n, dtype=bool)
+            out: list[dict[str, Any]] = [{} for _ in range(n)]
+            obs = self._obs
+            for j in range(self.hold):
+                if j:
+                    u = self.controller(self._set_points, obs)
+                    u[ended] = 0.0
+                    self.venv.step_async(u)
+                obs, reward, done, infos = self.venv.step_wait()
+                live = ~ended
+                total[live] += reward[live]
+                for i in np.flatnonzero(live):
+                    out[i] = infos[i]
+                ended |= done & live
             self._obs = obs
-            return obs, reward, done, infos
+            return obs, total, ended, out
 
     SetPointVecEnv.__module__ = __name__
     SetPointVecEnv.__qualname__ = "SetPointVecEnv"
@@ -274,19 +327,22 @@ def _wrapper_class() -> type:
     return _WRAPPER
 
 
-def set_point_vec_env(venv: Any, task: str, *, bounds: tuple[float, float] | None = None) -> Any:
+def set_point_vec_env(
+    venv: Any, task: str, *, bounds: tuple[float, float] | None = None, hold: int = 1
+) -> Any:
     """Wrap an SB3 ``VecEnv`` of a v1 task (raw observations) so its actions are set points.
 
     ``venv`` is e.g. :func:`vbi_env.envs.sb3.make_sb3_vec_env` of the task (with or without
     ``VecMonitor``); the action map and the observation layout are read from its vector env.
-    ``bounds``: the set-point range (m/s), default :data:`SET_POINT_RANGES` of the task.
+    ``bounds``: the set-point range (m/s), default :data:`SET_POINT_RANGES` of the task;
+    ``hold``: decisions per set point (:class:`SetPointVecEnv`).
     """
     action_map = venv.get_attr("action_map", 0)[0]
     layout = venv.get_attr("observation_layout", 0)[0]
 
     env = SimpleNamespace(action_map=action_map, observation_layout=layout)
     controller = SetPointController.of_env(env, set_point_range(task, bounds))
-    return _wrapper_class()(venv, controller)
+    return _wrapper_class()(venv, controller, hold)
 
 
 def __getattr__(name: str) -> Any:

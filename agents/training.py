@@ -85,6 +85,8 @@ __all__ = [
 
 #: the action interface of every v2 run (its record's ``action``)
 ACTION = "set-point"
+#: decisions (0.1 s each) per set point: the policy picks a set point every HOLD decisions
+HOLD = 1
 #: env steps per run, per algorithm
 BUDGETS: dict[str, int] = {"ppo": 1_000_000, "sac": 300_000}
 #: validation evaluations (and checkpoints) per run, by default
@@ -116,14 +118,16 @@ HYPERPARAMETERS: dict[str, dict[str, Any]] = {
 Log = Callable[[str], None]
 
 
-def hyperparameters(algo: str, task: str) -> dict[str, Any]:
-    """The SB3 keywords of a run: :data:`HYPERPARAMETERS` of ``algo`` with the task's gamma."""
+def hyperparameters(algo: str, task: str, hold: int = HOLD) -> dict[str, Any]:
+    """The SB3 keywords of a run: :data:`HYPERPARAMETERS` of ``algo`` with the task's gamma per
+    policy step of ``hold`` decisions, ``GAMMAS[task] ** hold`` (the rewards of a block summed
+    undiscounted)."""
     if algo not in HYPERPARAMETERS:
         raise ValueError(
             f"algo = {algo!r} is not allowed: must be one of {', '.join(HYPERPARAMETERS)}"
         )
     name = next(k for k in GAMMAS if task_id(k) == task_id(task))
-    return {**HYPERPARAMETERS[algo], "gamma": GAMMAS[name]}
+    return {**HYPERPARAMETERS[algo], "gamma": GAMMAS[name] ** hold}
 
 
 @dataclass(frozen=True)
@@ -221,7 +225,8 @@ def train_run(
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     n_envs = N_ENVS[algo]
-    hp = hyperparameters(algo, task)
+    hold = HOLD
+    hp = hyperparameters(algo, task, hold)
     gamma = hp["gamma"]
     bounds = set_point_range(task)
     base = make_sb3_vec_env(
@@ -235,7 +240,11 @@ def train_run(
             state = pickle.load(fh)
         for i, generator in enumerate(state["generators"]):
             base.set_attr("np_random", generator, indices=i)
-    wrapped = set_point_vec_env(base, task, bounds=bounds)
+    wrapped = set_point_vec_env(base, task, bounds=bounds, hold=hold)
+
+    def env_steps() -> int:
+        return int(model.num_timesteps) * hold
+
     controller: SetPointController = wrapped.controller
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     if resume:
@@ -247,8 +256,8 @@ def train_run(
         curve: list[dict[str, float]] = list(previous["learning_curve"])
         best = {"score": previous["best_validation_score"], "steps": previous["best_env_steps"]}
         wall0 = float(previous["wall_s"])
-        resumes = [*previous.get("resumed_at", []), int(model.num_timesteps)]
-        log(f"{stem}: resumed at {model.num_timesteps} steps")
+        resumes = [*previous.get("resumed_at", []), env_steps()]
+        log(f"{stem}: resumed at {env_steps()} env steps")
     else:
         venv = VecNormalize(
             wrapped, norm_obs=True, norm_reward=algo == "ppo", clip_obs=10.0, gamma=gamma
@@ -269,7 +278,8 @@ def train_run(
             "gamma": gamma,
             "training_env_seeds": [seed * SEED_STRIDE, seed * SEED_STRIDE + n_envs - 1],
             "timesteps": int(timesteps),
-            "env_steps_done": int(model.num_timesteps),
+            "env_steps_done": env_steps(),
+            "hold_decisions": hold,
             "eval_every": int(eval_every),
             "n_envs": n_envs,
             "hyperparameters": hp,
@@ -284,7 +294,7 @@ def train_run(
         }
 
     def evaluate(steps: int) -> None:
-        policy = SetPointPolicy(V1Policy(model, venv), controller)
+        policy = SetPointPolicy(V1Policy(model, venv), controller, hold)
         result = run_batch(
             task,
             refs["seeds"],
@@ -300,10 +310,14 @@ def train_run(
             "return_mean": float(result["return"].mean()),
             "wall_s": round(wall0 + time.perf_counter() - start, 2),
         }
+        episodes = [e["r"] for e in model.ep_info_buffer or ()]  # the last 100 training ones
+        point["training_return_mean"] = float(np.mean(episodes)) if episodes else None
         curve.append(point)
+        train = point["training_return_mean"]
         log(
             f"{stem}: {steps} steps, validation score {point['score_mean']:+.3f} "
-            f"(return {point['return_mean']:.3f}), {point['wall_s']:.0f} s"
+            f"(return {point['return_mean']:.3f}; training episodes {train}), "
+            f"{point['wall_s']:.0f} s"
         )
         if point["score_mean"] > best["score"]:
             best["score"], best["steps"] = point["score_mean"], int(steps)
@@ -319,19 +333,19 @@ def train_run(
 
     class Validation(BaseCallback):
         def _on_step(self) -> bool:
-            if self.num_timesteps // eval_every > curve[-1]["env_steps"] // eval_every:
-                evaluate(self.num_timesteps)
+            if env_steps() // eval_every > curve[-1]["env_steps"] // eval_every:
+                evaluate(env_steps())
             return True
 
     if not curve:
         evaluate(0)
-    remaining = timesteps - model.num_timesteps
+    remaining = -(-(timesteps - env_steps()) // hold)  # wrapper steps, rounded up
     if remaining > 0:
         model.learn(
             total_timesteps=remaining, callback=Validation(), reset_num_timesteps=not resume
         )
-    if curve[-1]["env_steps"] != model.num_timesteps:
-        evaluate(model.num_timesteps)
+    if curve[-1]["env_steps"] != env_steps():
+        evaluate(env_steps())
     final = record(complete=True)
     _write_json(files.record, final)
     venv.close()
@@ -408,4 +422,4 @@ def load_policy(path: str | Path) -> SetPointPolicy:
     controller = controller_of_task(
         record["task"], record["observation"], None, tuple(record["set_point_range"])
     )
-    return SetPointPolicy(V1Policy(model, vecnorm, record), controller)
+    return SetPointPolicy(V1Policy(model, vecnorm, record), controller, record["hold_decisions"])
