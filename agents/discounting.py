@@ -19,8 +19,7 @@ best. On the training seeds 0 ... 31 (:data:`ANALYSIS_SEEDS`) it gives :data:`GA
 ``speed-control`` (an effective horizon of 5000 decisions against the slowest episode's 313;
 the last decision of a 3 m/s crossing still weighs 0.94), 0.9995 on ``braking`` (its slowest
 episode 206 decisions). The pairs still swapped on the wider grid at these gammas differ by
-less than 0.03 in mean undiscounted return (seed noise). Numbers: docs/benchmarks.md, "v2
-training recipe".
+less than 0.03 in mean undiscounted return (seed noise).
 """
 
 from __future__ import annotations

@@ -165,3 +165,56 @@ def test_the_ranges_and_bad_input():
     c = _controller("braking", "onboard")
     with pytest.raises(ValueError, match=r"shape \(2, 2\) .* must be \(3, 1\)"):
         c(np.zeros((2, 2)), np.zeros((3, 9), dtype=np.float32))
+
+
+def test_a_held_set_point_is_asked_every_hold_decisions():
+    calls = []
+
+    def policy(obs):
+        calls.append(len(obs))
+        return np.full((len(obs), 1), 0.5)
+
+    p = set_point_policy(policy, "braking", "onboard", hold=3)
+    obs = np.zeros((2, 9), dtype=np.float32)
+    obs[:, -1] = 1.2  # 12 m/s
+    for _ in range(7):
+        p(obs)
+    assert len(calls) == 3  # decisions 0, 3, 6
+    p.reset(2)
+    p(obs)
+    p(obs[:1])  # another batch size: a new block
+    assert len(calls) == 5
+    with pytest.raises(ValueError, match="hold = 0 is not allowed"):
+        set_point_policy(policy, "braking", "onboard", hold=0)
+
+
+def test_the_sb3_wrapper_holds_a_set_point_over_a_block():
+    """hold = 5: one wrapper step is five decisions of the controller, rewards summed."""
+    task, n, hold = "braking", 3, 5
+    plain = make_sb3_vec_env(task_id(task), n_envs=n, seed=21)
+    wrapped = set_point_vec_env(make_sb3_vec_env(task_id(task), n_envs=n, seed=21), task, hold=hold)
+    try:
+        c = wrapped.controller
+        obs_p, obs_w = plain.reset(), wrapped.reset()
+        s = np.array([[-0.6], [0.0], [0.4]])
+        ended = np.zeros(n, dtype=bool)
+        for _ in range(40):
+            total = np.zeros(n)
+            block_end = np.zeros(n, dtype=bool)
+            for _ in range(hold):
+                u = c(s, obs_p)
+                u[block_end] = 0.0
+                obs_p, r, d, _ = plain.step(u)
+                total[~block_end] += r[~block_end]
+                block_end |= d
+            obs_w, r_w, d_w, infos = wrapped.step(s)
+            np.testing.assert_array_equal(obs_p, obs_w)
+            np.testing.assert_allclose(r_w, total, rtol=1e-6)
+            np.testing.assert_array_equal(d_w, block_end)
+            for i in np.flatnonzero(d_w):
+                assert "terminal_observation" in infos[i]
+            ended |= d_w
+        assert ended.all()  # every sub-env crossed within the 200 decisions
+    finally:
+        plain.close()
+        wrapped.close()
