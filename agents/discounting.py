@@ -18,8 +18,10 @@ best. On the training seeds 0 ... 31 (:data:`ANALYSIS_SEEDS`) it gives :data:`GA
 (tests/agents/test_training.py recomputes them and checks that 0.99 fails): 0.9998 on
 ``speed-control`` (an effective horizon of 5000 decisions against the slowest episode's 313;
 the last decision of a 3 m/s crossing still weighs 0.94), 0.9995 on ``braking`` (its slowest
-episode 206 decisions). The pairs still swapped on the wider grid at these gammas differ by
-less than 0.03 in mean undiscounted return (seed noise).
+episode 206 decisions). On the wider grid, 0.9998 still swaps 4 of the 153 pairs on
+speed-control, all between the extremes (3 or 4 m/s against 17-20 m/s, the worst speeds of the
+grid, undiscounted means apart by at most 0.10); 0.999 swaps 9 (up to 0.39 apart), 0.99 swaps
+40 (up to 1.75: 3 m/s against 7 m/s). On braking 0.9995 swaps none, 0.99 swaps 6.
 """
 
 from __future__ import annotations
