@@ -2,8 +2,15 @@
 
 Issue 14's acceptance: over 20 test seeds, the square wave (actions +1 / -1 alternating every
 :data:`HALF_PERIOD` = 0.2 s, 2.5 Hz) changes the mean DAF by at most :data:`BOUND` = 0.03 against
-the constant action that gives the same mean travel time, on both v1 tasks. The v0 tasks are
-measured for contrast (their quasi-static load transfer follows the command at once).
+the constant action that gives the same mean travel time, on both v1 tasks (and on their v2
+ids, the speed-floor governor's). The v0 tasks are measured for contrast (their quasi-static
+load transfer follows the command at once).
+
+The seeds are the v1 suite's test seeds (:func:`seeds_of_check`: ``agents.suite_v1.episode_seeds(
+"test", "A", n)``, 30 000 ...), disjoint from the v1 training seeds 0 ... 19 999 (the check
+had used 10 000 ... 10 019, the v0 benchmark's test seeds, which lie inside the v1 training
+range); every id, v0 included, runs on them, each episode drawing its road class, payload and
+initial speed from its seed as the id's defaults do (no pins).
 
 :func:`measure` runs the square wave on the seeds, finds the constant action u* whose mean
 travel time (the time of the terminating step) equals the square wave's by bisection
@@ -23,8 +30,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from agents.registry import benchmark_seeds
-from vbi_env.envs import V0_CONTROL_IDS, V1_IDS
+from agents.suite_v1 import ROADS, episode_seeds
+from vbi_env.envs import ACTUATOR_IDS, V0_CONTROL_IDS, V1_IDS, V2_IDS
 
 __all__ = [
     "BOUND",
@@ -38,6 +45,7 @@ __all__ = [
     "matching_constant",
     "measure",
     "run",
+    "seeds_of_check",
     "square_wave",
 ]
 
@@ -47,13 +55,23 @@ HALF_PERIOD = 0.2
 BOUND = 0.03
 #: test episodes of the acceptance (the benchmark's first test seeds)
 SEEDS = 20
-#: the ids measured: the v1 tasks and, for contrast, the v0 control tasks
-IDS: tuple[str, ...] = (*V1_IDS, *V0_CONTROL_IDS)
+#: the ids measured: the v1 tasks, their v2 ids and, for contrast, the v0 control tasks
+IDS: tuple[str, ...] = (*V1_IDS, *V2_IDS, *V0_CONTROL_IDS)
 #: config overrides of every run, by env id (an ablation; a smaller bridge in the tests)
 OVERRIDES: dict[str, dict[str, Any]] = {}
 
 #: a policy of the check: ``policy(step, n)`` -> the (n, 1) actions of decision step ``step``
 StepPolicy = Callable[[int, int], np.ndarray]
+
+
+def seeds_of_check(episodes: int = SEEDS) -> list[int]:
+    """The seeds of the check: the first ``episodes`` seeds of the v1 suite's test set.
+
+    ``agents.suite_v1.episode_seeds("test", "A", episodes)``: 30 000, 30 001, ... (the test
+    set's first block; the episodes draw their road class themselves), never a training seed
+    (0 ... 19 999) nor a validation seed (20 000 ...).
+    """
+    return episode_seeds("test", ROADS[0], episodes)
 
 
 def run(env_id: str, seeds: Sequence[int], policy: StepPolicy) -> tuple[np.ndarray, np.ndarray]:
@@ -139,9 +157,9 @@ def measure(
     Returns the mean DAF of the square wave (``daf_wave``), the matching constant action
     (``u``), its mean DAF (``daf_constant``), their difference (``change``), the coasting
     action's mean DAF (``daf_coast``) and the mean travel times (``travel_wave``,
-    ``travel_constant``, s) over the first ``episodes`` test seeds.
+    ``travel_constant``, s) over the first ``episodes`` test seeds (:func:`seeds_of_check`).
     """
-    seeds = benchmark_seeds(episodes)
+    seeds = seeds_of_check(episodes)
     interval = gym.make(env_id, **OVERRIDES.get(env_id, {})).unwrapped.config.decision_interval
     daf_wave, t_wave = run(env_id, seeds, square_wave(interval, half_period))
     u = matching_constant(env_id, seeds, float(t_wave.mean()))
@@ -159,17 +177,17 @@ def measure(
 
 
 def exceeds(env_id: str, change: float, half_period: float = HALF_PERIOD) -> bool:
-    """Whether ``change`` fails the acceptance: a v1 id, the official run (the trucks' own
-    actuators, no overrides, :data:`HALF_PERIOD`) and a change beyond :data:`BOUND`."""
+    """Whether ``change`` fails the acceptance: a v1 or v2 id, the official run (the trucks'
+    own actuators, no overrides, :data:`HALF_PERIOD`) and a change beyond :data:`BOUND`."""
     official = not OVERRIDES and half_period == HALF_PERIOD
-    return env_id in V1_IDS and abs(change) > BOUND and official
+    return env_id in ACTUATOR_IDS and abs(change) > BOUND and official
 
 
 def actuator_overrides(ids: Sequence[str], table: Mapping[str, float]) -> dict[str, dict[str, Any]]:
-    """The :data:`OVERRIDES` that give the v1 ids' truck the actuator keys ``table``."""
+    """The :data:`OVERRIDES` that give the v1 and v2 ids' truck the actuator keys ``table``."""
     out: dict[str, dict[str, Any]] = {}
     for env_id in ids:
-        if env_id in V1_IDS:
+        if env_id in ACTUATOR_IDS:
             vehicle = gym.make(env_id).unwrapped.config.vehicle.name
             out[env_id] = {"vehicle": {"preset": vehicle, "actuator": dict(table)}}
     return out

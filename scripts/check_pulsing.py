@@ -2,7 +2,8 @@
 
 Issue 14's acceptance: over 20 test seeds, the square wave (actions +1 / -1 alternating every
 0.2 s: two decision steps of 0.1 s each) changes the mean DAF by at most 0.03 against the
-constant action that gives the same mean travel time, on both v1 tasks. The v0 tasks are
+constant action that gives the same mean travel time, on both v1 tasks (and their v2 ids). The
+seeds are the v1 suite's test seeds (``agents.pulsing.seeds_of_check``). The v0 tasks are
 measured for contrast (their quasi-static load transfer follows the command at once).
 
 The command line of :mod:`agents.pulsing` (the measurement is there). For each id it prints
@@ -17,7 +18,7 @@ instantaneous actuator: only the body's pitch dynamics between the command and t
 
 Usage::
 
-    python scripts/check_pulsing.py                 # the four ids, 20 seeds
+    python scripts/check_pulsing.py                 # the six ids, 20 test seeds (30000...)
     python scripts/check_pulsing.py --ids vbi/SpeedControl-v1 --seeds 5
     python scripts/check_pulsing.py --ids vbi/SpeedControl-v1 --actuator max_jerk=inf
     python scripts/check_pulsing.py --ids vbi/Braking-v1 --half-period 1.0   # 0.5 Hz
@@ -33,7 +34,6 @@ import sys
 import time
 
 from agents import pulsing
-from agents.registry import benchmark_seeds
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     half = args.half_period
     ids = args.ids.split(",")
-    seeds = benchmark_seeds(args.seeds)
+    seeds = pulsing.seeds_of_check(args.seeds)
     if args.actuator:
         table = {k: float(v) for k, v in (item.split("=") for item in args.actuator.split(","))}
         pulsing.OVERRIDES.update(pulsing.actuator_overrides(ids, table))

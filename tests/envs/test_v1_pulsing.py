@@ -1,10 +1,11 @@
 """Pulsing does not pay on the v1 ids (issue 14's acceptance, at test size), and does on v0.
 
-``scripts/check_pulsing.py`` measures the acceptance on 20 test seeds with the default configs
-(docs/model.md §9.1: -0.0002 on both v1 tasks, +0.76 / +0.88 on v0). Here the same measurement
-on 6 seeds and a single 22.35 m span: a 2.5 Hz full-throttle/full-brake square wave against the
-constant action of the same mean travel time. Measured: -0.0008 (SpeedControl-v1), -0.0006
-(Braking-v1), +0.99 (SpeedControl-v0), +0.86 (Braking-v0); the bound is the issue's 0.03, the
+``scripts/check_pulsing.py`` measures the acceptance on 20 test seeds (the v1 suite's, 30 000 ...)
+with the default configs (docs/model.md §9.1: +0.0005 and -0.0006 on the v1 tasks, +0.84 /
++0.91 on v0). Here the same measurement on 6 of those seeds and a single 22.35 m span: a 2.5 Hz
+full-throttle/full-brake square wave against the constant action of the same mean travel time.
+Measured: +0.0006 (SpeedControl-v1), +0.0008 (Braking-v1), +1.03 (SpeedControl-v0), +0.85
+(Braking-v0); the bound is the issue's 0.03, the
 v0 contrast is asserted above 0.3 (so the test fails if the actuator or the pitch dynamics were
 bypassed, as v0's quasi-static load transfer is).
 """
@@ -20,7 +21,7 @@ SMALL = {
     "approach_length": 5.0,
     "road": {"class": "A", "harmonics": 64},
 }
-SEEDS = [10_000 + i for i in range(6)]
+SEEDS = pulsing_check.seeds_of_check(6)  # the v1 suite's test seeds 30 000 ...
 
 
 @pytest.fixture(scope="module")
