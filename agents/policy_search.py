@@ -17,12 +17,12 @@ Protocol of a run (:func:`train`): CMA-ES (``cma``) in the parameters scaled to 
 their bounds (``bounds`` [0, 1], sigma0 :data:`SIGMA0`, its normal samples from a generator
 seeded 1 + run seed), maximising the mean return over the generation's TRAINING episodes:
 fresh each generation (env seeds < 20 000 and road classes drawn from the run seed and the
-generation), the same for every candidate of the generation (common random numbers). After
-each generation the CMA-ES mean is evaluated on fixed VALIDATION episodes
-(``validation_episodes`` per road class): the learning curve, with the wall time; the
-parameters of the best validation return (the start included, generation 0) are the run's
-model. Candidates and the validation rows of one generation run as one native vector-env
-batch. State (the CMA-ES object, curve, best) is saved after every generation
+generation), the same for every candidate of the generation (common random numbers); the
+candidates of one generation run as one native vector-env batch. After each generation's
+update the CMA-ES mean is evaluated on fixed VALIDATION episodes (``validation_episodes``
+per road class): the learning curve, with the wall time; the parameters of the best
+validation return (the start included, generation 0) are the run's model. State (the CMA-ES
+object, curve, best) is saved after every generation
 (``<out>/cmaes_<task>_<observation>_s<seed>.json`` and ``.pkl``): a run started again with
 the same settings (``generations`` may grow) continues where it stopped.
 
@@ -193,12 +193,17 @@ class SearchSettings:
         Training episodes per generation, shared by its candidates (>= 1).
     validation_episodes : int
         Validation episodes per road class (>= 1), the same every generation.
+
+    The defaults are a run of about 10 min on this 2-core machine (shared with other work):
+    measured 7.5 s per generation on ``speed-control`` and 4.5 s on ``braking`` at these
+    sizes (10 x 64 training + 100 validation rows per batch), plus about 20 s for
+    generation 0 (the start's validation return and the constant-speed reference).
     """
 
-    generations: int = 40
+    generations: int = 60
     popsize: int = 10
-    episodes: int = 32
-    validation_episodes: int = 10
+    episodes: int = 64
+    validation_episodes: int = 25
 
     def __post_init__(self) -> None:
         """Refuse budgets out of range."""
@@ -300,9 +305,9 @@ def train(
         ``settings``, ``bounds``, ``start``, ``best`` (parameters of the best validation
         return), ``best_validation_return``, ``curve`` (per generation: ``generation``,
         ``train_episodes`` so far, ``train_best``, ``train_mean`` (mean returns of the best and
-        of all candidates), ``validation_return`` of the CMA-ES mean, ``wall_s``),
-        ``reference`` (best single constant speed on the validation episodes), ``estimator``
-        (speed-control) and provenance.
+        of all candidates), ``validation_return`` of the CMA-ES mean after the update, its
+        ``params``, ``wall_s``), ``reference`` (best single constant speed on the validation
+        episodes), ``estimator`` (speed-control) and provenance.
     """
     import cma
 
@@ -384,25 +389,29 @@ def train(
             **provenance(),
         }
     wall0 = record["curve"][-1]["wall_s"] - (time.perf_counter() - t0)
-    n_tr, n_val = settings.episodes, len(vseeds)
+    n_tr = settings.episodes
     while len(record["curve"]) <= settings.generations:
         g = len(record["curve"])
         asked = [np.asarray(z) for z in es.ask()]
         cand = [_to_params(names, lo, hi, z) for z in asked]
-        mean_params = _to_params(names, lo, hi, es.result.xfavorite)
         tseeds, troads = _training_episodes(seed, g, n_tr)
         p = len(cand)
-        policies = [build(c) for c in cand] + [build(mean_params)]
         out = run_batch(
             task,
-            tseeds * p + vseeds,
-            troads * p + vroads,
-            policy_controller(_Blocks(policies, [n_tr] * p + [n_val])),
+            tseeds * p,
+            troads * p,
+            policy_controller(_Blocks([build(c) for c in cand], [n_tr] * p)),
             config=cfg,
         )
-        ret = out["return"][: p * n_tr].reshape(p, n_tr).mean(axis=1)
-        val = float(out["return"][p * n_tr :].mean())
+        ret = out["return"].reshape(p, n_tr).mean(axis=1)
         es.tell([z.tolist() for z in asked], (-ret).tolist())
+        # the CMA-ES mean after this generation's update, on the validation episodes
+        mean_params = _to_params(names, lo, hi, es.result.xfavorite)
+        val = float(
+            run_batch(task, vseeds, vroads, policy_controller(build(mean_params)), config=cfg)[
+                "return"
+            ].mean()
+        )
         record["curve"].append(
             {
                 "generation": g,
