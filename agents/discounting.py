@@ -132,9 +132,17 @@ def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
 
 def spearman(a: Sequence[float], b: Sequence[float]) -> float:
     """Spearman's rank correlation of two sequences (ties: average ranks)."""
-    from scipy.stats import spearmanr
 
-    return float(spearmanr(a, b).statistic)
+    def ranks(x: Sequence[float]) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        order = np.argsort(x, kind="stable")
+        r = np.empty(x.size)
+        r[order] = np.arange(x.size, dtype=float)
+        _, inverse = np.unique(x, return_inverse=True)
+        return (np.bincount(inverse, r) / np.bincount(inverse))[inverse]
+
+    ra, rb = ranks(a), ranks(b)
+    return float(np.corrcoef(ra, rb)[0, 1])
 
 
 def held_speed_ranking(rewards: np.ndarray, gammas: Sequence[float]) -> dict[str, Any]:

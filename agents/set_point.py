@@ -40,6 +40,7 @@ from collections.abc import Callable, Mapping
 from types import SimpleNamespace
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from agents.oracle import HOLD_TIME
@@ -177,8 +178,6 @@ def controller_of_task(
 ) -> SetPointController:
     """The set-point controller of a v1 task's episodes in an observation mode (built from a
     one-episode vector env of the task with ``config``); ``bounds`` as :func:`set_point_range`."""
-    import gymnasium as gym
-
     cfg = {**dict(config or {}), "observation": observation}
     env = gym.make_vec(task_id(task), num_envs=1, vectorization_mode="vector_entry_point", **cfg)
     try:
