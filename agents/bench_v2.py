@@ -32,8 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from agents.experts import BrakingExpert, SpeedControlExpert
+from agents.learned_v1 import parse_run_stem
 from agents.oracle import constant_grid
 from agents.plugin import load_callable
+from agents.policy_search import load_policy as load_search_policy
 from agents.references import LADDER, best_known, ladder, optimise
 from agents.rollout_v1 import policy_controller, run_batch
 from agents.scores import aggregate, condition_normalised_score, score_matrix
@@ -51,6 +54,7 @@ from agents.suite_v2 import (
     validation_seeds,
 )
 from agents.tables import write_csv
+from agents.training import load_policy as load_trained_policy
 from vbi_env.core import kernels
 
 __all__ = [
@@ -58,6 +62,7 @@ __all__ = [
     "COLUMNS_V2",
     "EPISODE_COLUMNS_V2",
     "episodes_v2",
+    "learned_runs",
     "markdown_v2",
     "parser",
     "references_v2",
@@ -120,8 +125,46 @@ def _hold(task: str, observation: str) -> Callable[[np.ndarray], np.ndarray]:
     return hold
 
 
+def _expert(task: str, observation: str) -> Any:
+    """The task's expert (:mod:`agents.experts`) for the observation mode."""
+    if short_task(task) == "braking":
+        return BrakingExpert.for_env(observation=observation)
+    return SpeedControlExpert.for_env(observation=observation)
+
+
 #: policies known by name
-BUILTIN_V2: dict[str, PolicyFactory] = {"hold": _hold}
+BUILTIN_V2: dict[str, PolicyFactory] = {"hold": _hold, "expert": _expert}
+
+
+def learned_runs(model_dir: str | Path) -> dict[str, PolicyFactory]:
+    """The learned rows of a model directory: one factory per algorithm, its runs the seeds.
+
+    Files: ``cmaes_<task>_<observation>_s<seed>.json`` (:mod:`agents.policy_search`) and
+    ``<algo>_<task>_<observation>_s<seed>.zip`` with its record (:mod:`agents.training`, the
+    set-point runs). A factory gives, for a (task, observation), the list of that algorithm's
+    runs there (sorted by seed), or None where it has none.
+    """
+    d = Path(model_dir)
+    if not d.is_dir():
+        raise FileNotFoundError(f"--models {str(d)!r} is not a directory")
+    found: dict[str, dict[tuple[str, str], list[tuple[int, Path]]]] = {}
+    for path in sorted(d.glob("*.json")):
+        name = parse_run_stem(path.stem)
+        if name is None or (name.algo != "cmaes" and not path.with_suffix(".zip").exists()):
+            continue
+        runs = found.setdefault(name.algo, {}).setdefault((name.task, name.observation), [])
+        runs.append((name.seed, path))
+
+    def factory(algo: str) -> PolicyFactory:
+        load = load_search_policy if algo == "cmaes" else load_trained_policy
+
+        def make(task: str, observation: str) -> list[Any] | None:
+            runs = found[algo].get((short_task(task), observation))
+            return None if not runs else [load(p) for _, p in sorted(runs)]
+
+        return make
+
+    return {algo.upper() if algo != "cmaes" else "CMA-ES": factory(algo) for algo in found}
 
 
 def episodes_v2(budget: BudgetV2, test_seed: int | None = None) -> tuple[list[int], list[str]]:
@@ -412,6 +455,13 @@ def parser(parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.Argument
         help="road classes A and D, 2 test and 2 validation episodes each, 5 grid speeds, a "
         "small optimiser, 200 bootstrap resamples",
     )
+    p.add_argument(
+        "--models",
+        type=Path,
+        default=None,
+        help="also score the learned runs in this directory (scripts/train_policy_search.py, "
+        "scripts/train_v2.py), e.g. benchmarks/v2/models",
+    )
     p.add_argument("--out", type=Path, default=Path("results_v2.csv"), help="summary CSV")
     p.add_argument("--episodes-out", type=Path, default=None, help="per-episode CSV")
     p.add_argument("--record", type=Path, default=None, help="JSON record (budget, solutions)")
@@ -448,6 +498,8 @@ def run(args: argparse.Namespace) -> int:
         if len(set(seeds)) != len(seeds):
             raise ValueError(f"--fresh-test-seed {args.fresh_test_seed} equals --test-seed")
         policies = {name: _policy_factory(name) for name in (args.policy or list(BUILTIN_V2))}
+        if args.models is not None:
+            policies.update(learned_runs(args.models))
         kernels.set_threads(max(1, args.threads))
         rows, episodes, record = run_suite_v2(
             tasks,

@@ -32,7 +32,9 @@ from typing import Any
 import numpy as np
 
 from agents.experts import (
+    OBSERVATION_MODES,
     SPEED_CONTROL_DATA,
+    TASK_IDS,
     BrakingExpert,
     EnvView,
     RoughnessEstimator,
@@ -115,7 +117,7 @@ def calibrate_speed_control_expert(
     validation_episodes: int = 250,
     speeds: Sequence[float] = tuple(float(v) for v in range(6, 19)),
     estimation_distance: float = 20.0,
-    observations: Sequence[str] = ("full", "onboard"),
+    observations: Sequence[str] = OBSERVATION_MODES,
     min_cell: int = 8,
     log: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
@@ -150,7 +152,7 @@ def calibrate_speed_control_expert(
     say = log or (lambda m: None)
     speeds = [float(s) for s in speeds]
     t0 = time.perf_counter()
-    task = "speed-control"
+    task = TASK_IDS["speed-control"]
     vseeds, vroads = _seeds("validation", validation_episodes)
     hseeds, hroads = _seeds("training", holdout_episodes, skip=training_episodes)
     fseeds, froads = _seeds("training", training_episodes)
@@ -330,7 +332,7 @@ def calibrate_braking_expert(
         group = combos[lo : lo + per]
         pol = _Stacked([BrakingExpert(view, *c) for c in group], n)
         out = run_batch(
-            "braking",
+            TASK_IDS["braking"],
             seeds * len(group),
             roads * len(group),
             policy_controller(pol),
@@ -342,7 +344,7 @@ def calibrate_braking_expert(
     k = int(np.argmax(ret.mean(axis=1)))
     best = dict(zip(("deceleration", "margin", "lead", "release_time"), combos[k], strict=True))
     speeds = [float(v) for v in range(3, 16)]
-    const = constant_grid("braking", seeds, roads, speeds)["return"]
+    const = constant_grid(TASK_IDS["braking"], seeds, roads, speeds)["return"]
     jb = int(np.argmax(const.mean(axis=0)))
     return {
         "validation": f"validation 20000 + 2500 r + [0, {validation_episodes}), r = A ... D",

@@ -31,14 +31,15 @@ from typing import Any
 
 import numpy as np
 
-from vbi_env.envs.actions import ActionMap
-from vbi_env.envs.observation import ObservationLayout
+from vbi_env.envs import V1_IDS, V2_IDS, ActionMap, ObservationLayout
 
 __all__ = [
     "BRAKING_DEFAULTS",
     "HOLD_TIME",
+    "OBSERVATION_MODES",
     "ROUGHNESS_CHANNELS",
     "SPEED_CONTROL_DATA",
+    "TASK_IDS",
     "BrakingExpert",
     "EnvView",
     "RoughnessEstimator",
@@ -66,8 +67,18 @@ BRAKING_DEFAULTS: dict[str, float] = {
 ROUGHNESS_CHANNELS: dict[str, tuple[tuple[str, ...], ...]] = {
     "full": (("axle*_hop_velocity",), ("body_bounce_velocity",), ("body_pitch_velocity",)),
     "onboard": (("body_acceleration@axle*",), ("*pitch_rate",)),
+    # the onboard channels plus the road ahead as the profilometer measures it
+    "preview": (("body_acceleration@axle*",), ("*pitch_rate",), ("road_preview@*",)),
 }
-_TASKS = {"speed-control": "vbi/SpeedControl-v1", "braking": "vbi/Braking-v1"}
+#: the env id of each task the experts serve (the v2 suite's); a v1 env gives the same view:
+#: the two versions differ only at the 2 m/s speed floor, which no expert reaches
+TASK_IDS: dict[str, str] = {"speed-control": V2_IDS[0], "braking": V2_IDS[1]}
+_TASK_OF_ID = {
+    **dict(zip(V1_IDS, ("speed-control", "braking"), strict=True)),
+    **{v: k for k, v in TASK_IDS.items()},
+}
+#: the observation modes the experts read
+OBSERVATION_MODES: tuple[str, ...] = ("full", "onboard", "preview")
 
 
 def hold_action(v_set: Any, v: Any, action_map: ActionMap) -> np.ndarray:
@@ -141,11 +152,12 @@ class EnvView:
         """The view of a v1 env: a single env (wrapped or not) or a native vector env."""
         base = getattr(env, "unwrapped", env)
         c, g = base.config, base.geometry
-        ids = {v: k for k, v in _TASKS.items()}
-        if c.env_id not in ids:
-            raise ValueError(f"env id {c.env_id!r} is not allowed: must be one of {', '.join(ids)}")
+        if c.env_id not in _TASK_OF_ID:
+            raise ValueError(
+                f"env id {c.env_id!r} is not allowed: must be one of {', '.join(_TASK_OF_ID)}"
+            )
         return cls(
-            task=ids[c.env_id],
+            task=_TASK_OF_ID[c.env_id],
             observation=str(c.observation),
             layout=base.observation_layout,
             action_map=base.action_map,
@@ -161,18 +173,21 @@ class EnvView:
     def for_task(
         cls, task: str, observation: str = "full", config: Mapping[str, Any] | None = None
     ) -> EnvView:
-        """The view of a v1 task's env with ``observation`` and the config keys ``config``."""
+        """The view of a task's env (:data:`TASK_IDS`) with ``observation`` and ``config``."""
         import gymnasium as gym
 
         import vbi_env  # noqa: F401  (registers the ids)
 
-        if task not in _TASKS:
-            raise ValueError(f"task = {task!r} is not allowed: must be one of {', '.join(_TASKS)}")
-        if observation not in ("full", "onboard"):
+        if task not in TASK_IDS:
             raise ValueError(
-                f"observation = {observation!r} is not allowed: must be 'full' or 'onboard'"
+                f"task = {task!r} is not allowed: must be one of {', '.join(TASK_IDS)}"
             )
-        env = gym.make(_TASKS[task], **{**dict(config or {}), "observation": observation})
+        if observation not in OBSERVATION_MODES:
+            raise ValueError(
+                f"observation = {observation!r} is not allowed: must be one of "
+                f"{', '.join(OBSERVATION_MODES)}"
+            )
+        env = gym.make(TASK_IDS[task], **{**dict(config or {}), "observation": observation})
         try:
             return cls.from_env(env)
         finally:

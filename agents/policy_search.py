@@ -44,7 +44,9 @@ import numpy as np
 
 from agents.experts import (
     BRAKING_DEFAULTS,
+    OBSERVATION_MODES,
     SPEED_CONTROL_DATA,
+    TASK_IDS,
     BrakingExpert,
     EnvView,
     RoughnessEstimator,
@@ -313,9 +315,10 @@ def train(
 
     if task not in FAMILIES:
         raise ValueError(f"task = {task!r} is not allowed: must be one of {', '.join(FAMILIES)}")
-    if observation not in ("full", "onboard"):
+    if observation not in OBSERVATION_MODES:
         raise ValueError(
-            f"observation = {observation!r} is not allowed: must be 'full' or 'onboard'"
+            f"observation = {observation!r} is not allowed: must be one of "
+            f"{', '.join(OBSERVATION_MODES)}"
         )
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed = {seed!r} is not allowed: must be an integer >= 0")
@@ -364,9 +367,9 @@ def train(
             },
         )
         # generation 0: the start on the validation episodes, and the reference
-        v0 = run_batch(task, vseeds, vroads, policy_controller(build(start)), config=cfg)
+        v0 = run_batch(TASK_IDS[task], vseeds, vroads, policy_controller(build(start)), config=cfg)
         speeds = [float(v) for v in (range(6, 19) if task == "speed-control" else range(3, 16))]
-        grid = constant_grid(task, vseeds, vroads, speeds)["return"].mean(axis=0)
+        grid = constant_grid(TASK_IDS[task], vseeds, vroads, speeds)["return"].mean(axis=0)
         j = int(np.argmax(grid))
         record = {
             **key,
@@ -397,7 +400,7 @@ def train(
         tseeds, troads = _training_episodes(seed, g, n_tr)
         p = len(cand)
         out = run_batch(
-            task,
+            TASK_IDS[task],
             tseeds * p,
             troads * p,
             policy_controller(_Blocks([build(c) for c in cand], [n_tr] * p)),
@@ -408,9 +411,9 @@ def train(
         # the CMA-ES mean after this generation's update, on the validation episodes
         mean_params = _to_params(names, lo, hi, es.result.xfavorite)
         val = float(
-            run_batch(task, vseeds, vroads, policy_controller(build(mean_params)), config=cfg)[
-                "return"
-            ].mean()
+            run_batch(
+                TASK_IDS[task], vseeds, vroads, policy_controller(build(mean_params)), config=cfg
+            )["return"].mean()
         )
         record["curve"].append(
             {

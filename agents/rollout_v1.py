@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.suite_v1 import config_hash, task_id
+from agents.suite_v2 import TASKS_V2, task_id_v2
 
 __all__ = ["EPISODE_FIELDS_V1", "Batch", "control_id", "policy_controller", "run_batch"]
 
@@ -73,8 +74,6 @@ def policy_controller(policy: Callable[[np.ndarray], Any]) -> Controller:
 def control_id(task: str) -> str:
     """The env id of a v1 task name or id, or a v2 task id / name (:mod:`agents.suite_v2`):
     the control envs whose ``info`` the rollout reads (``speed``, ``position``, ``daf``, ...)."""
-    from agents.suite_v2 import TASKS_V2, task_id_v2
-
     if task in TASKS_V2.values():
         return task
     try:
