@@ -35,6 +35,7 @@ import numpy as np
 from agents.experts import BrakingExpert, SpeedControlExpert
 from agents.learned_v1 import parse_run_stem
 from agents.oracle import constant_grid
+from agents.plots_v1 import plot_pareto_v1
 from agents.plugin import load_callable
 from agents.policy_search import load_policy as load_search_policy
 from agents.references import LADDER, best_known, ladder, optimise
@@ -518,8 +519,6 @@ def run(args: argparse.Namespace) -> int:
     if args.record is not None:
         args.record.write_text(json.dumps(record, indent=1) + "\n")
     if args.plot is not None:
-        from agents.plots_v1 import plot_pareto_v1
-
         args.plot.parent.mkdir(parents=True, exist_ok=True)
         shown = [r for r in rows if r["test_seed"] == seeds[0] and r["policy"] != "best-known"]
         plot_pareto_v1(args.plot, shown)

@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
+from agents.experts import hold_action
 from agents.rollout_v1 import make_env
-from agents.set_point import _task_name, hold_action
+from agents.set_point import _task_name
 from agents.suite_v1 import FULL
 
 __all__ = [
@@ -109,7 +110,7 @@ def held_speed_rewards(
         done = np.zeros(n * m, dtype=bool)
         rows: list[np.ndarray] = []
         for _ in range(max_steps):
-            action = hold_action(v_set, info["speed"], venv.action_map)
+            action = hold_action(v_set, info["speed"], venv.action_map).reshape(-1, 1)
             _, reward, term, trunc, info = venv.step(action)
             rows.append(np.where(done, 0.0, reward))
             done |= term | trunc

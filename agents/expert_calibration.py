@@ -33,6 +33,7 @@ import numpy as np
 
 from agents.experts import (
     OBSERVATION_MODES,
+    ROUGHNESS_CHANNELS,
     SPEED_CONTROL_DATA,
     TASK_IDS,
     BrakingExpert,
@@ -152,19 +153,20 @@ def calibrate_speed_control_expert(
     say = log or (lambda m: None)
     speeds = [float(s) for s in speeds]
     t0 = time.perf_counter()
-    task = TASK_IDS["speed-control"]
+    task = "speed-control"
+    env_id = TASK_IDS[task]
     vseeds, vroads = _seeds("validation", validation_episodes)
     hseeds, hroads = _seeds("training", holdout_episodes, skip=training_episodes)
     fseeds, froads = _seeds("training", training_episodes)
     grid = {"return": []}
     for lo in range(0, len(vseeds), max(CHUNK // len(speeds), 1)):
         hi = lo + max(CHUNK // len(speeds), 1)
-        part = constant_grid(task, vseeds[lo:hi], vroads[lo:hi], speeds)
+        part = constant_grid(env_id, vseeds[lo:hi], vroads[lo:hi], speeds)
         grid["return"].append(part["return"])
     const_val = np.concatenate(grid["return"])  # (n_val, n_speeds)
     j_best = int(np.argmax(const_val.mean(axis=0)))
     best_speed = speeds[j_best]
-    hold_const = constant_grid(task, hseeds, hroads, [best_speed])["return"][:, 0]
+    hold_const = constant_grid(env_id, hseeds, hroads, [best_speed])["return"][:, 0]
     say(f"best single constant {best_speed:g} m/s ({time.perf_counter() - t0:.0f} s)")
     record: dict[str, Any] = {
         "estimation_distance": float(estimation_distance),
@@ -188,7 +190,7 @@ def calibrate_speed_control_expert(
         npay = len(view.payload_levels)
         recorder = SpeedControlExpert(view, None, np.ones((4, npay)), estimation_distance)
         keep = ("features", "window_speed")
-        fit = run_rows(task, fseeds, froads, recorder, config=cfg, keep=keep)
+        fit = run_rows(env_id, fseeds, froads, recorder, config=cfg, keep=keep)
         est = RoughnessEstimator.fit(
             fit["features"],
             fit["window_speed"],
@@ -197,7 +199,7 @@ def calibrate_speed_control_expert(
             recorder.estimator.channels if recorder.estimator else _groups(mode),
             view.payload_levels,
         )
-        held = run_rows(task, hseeds, hroads, recorder, config=cfg, keep=keep)
+        held = run_rows(env_id, hseeds, hroads, recorder, config=cfg, keep=keep)
         pay = held["payload"] if mode == "full" else None
         e = est.estimate(held["features"], held["window_speed"], pay)
         true_c = np.array([ROADS.index(r) for r in held["road"]])
@@ -218,7 +220,7 @@ def calibrate_speed_control_expert(
         gx = _GridExpert(view, est, np.ones(est.means.shape[:2]), estimation_distance)
         gx.row_speeds = np.tile(speeds, n_val)
         out = run_rows(
-            task,
+            env_id,
             np.repeat(vseeds, m),
             np.repeat(vroads, m),
             gx,
@@ -251,7 +253,7 @@ def calibrate_speed_control_expert(
         gain_val = expert_val - const_val[:, j_best]
         # held-out training seeds: the calibrated expert against the best constant
         expert = SpeedControlExpert(view, est, table, estimation_distance)
-        h = run_rows(task, hseeds, hroads, expert, config=cfg)
+        h = run_rows(env_id, hseeds, hroads, expert, config=cfg)
         gain_h = h["return"] - hold_const
         record["modes"][mode] = {
             "estimator": est.to_dict(),
@@ -286,7 +288,6 @@ def calibrate_speed_control_expert(
 
 
 def _groups(mode: str):
-    from agents.experts import ROUGHNESS_CHANNELS
 
     return ROUGHNESS_CHANNELS[mode]
 

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.experts import HOLD_TIME, hold_action
 from agents.rollout_v1 import Batch, run_batch
 from agents.suite_v1 import Budget
 
@@ -38,8 +39,6 @@ __all__ = [
     "optimise_profiles",
 ]
 
-#: time constant of the speed-hold controller (s)
-HOLD_TIME = 1.0
 #: CMA-ES initial step size (m/s)
 SIGMA0 = 2.0
 
@@ -77,7 +76,7 @@ class SpeedProfiles:
                 w = (x - xs[j]) / (xs[j + 1] - xs[j])
                 rows = np.arange(len(v))
                 v_set = (1.0 - w) * k[rows, j] + w * k[rows, j + 1]
-            return action_map.to_action((v_set - v) / HOLD_TIME).reshape(-1, 1)
+            return hold_action(v_set, v, action_map).reshape(-1, 1)
 
         return control
 

@@ -45,7 +45,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.oracle import HOLD_TIME, SpeedProfiles, constant_grid
+from agents.experts import HOLD_TIME, hold_action
+from agents.oracle import SpeedProfiles, constant_grid
 from agents.rollout_v1 import run_batch
 from agents.suite_v2 import BudgetV2, short_task
 
@@ -112,7 +113,7 @@ class OnsetProfiles:
         def control(obs: np.ndarray, info: Mapping[str, np.ndarray]) -> np.ndarray:
             v = np.asarray(info["speed"], dtype=float)
             v_set = self.set_point(info["position"])
-            return action_map.to_action((v_set - v) / HOLD_TIME).reshape(-1, 1)
+            return hold_action(v_set, v, action_map).reshape(-1, 1)
 
         return control
 

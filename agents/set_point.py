@@ -43,7 +43,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.oracle import HOLD_TIME
+from agents.experts import hold_action
 from agents.suite_v1 import TASKS_V1, task_id
 
 __all__ = [
@@ -52,7 +52,6 @@ __all__ = [
     "SetPointPolicy",
     "action_of_set_point",
     "controller_of_task",
-    "hold_action",
     "set_point_of_action",
     "set_point_policy",
     "set_point_range",
@@ -107,15 +106,6 @@ def action_of_set_point(speed: Any, bounds: tuple[float, float]) -> np.ndarray:
     return 2.0 * (v - lo) / (hi - lo) - 1.0
 
 
-def hold_action(v_set: Any, v: Any, action_map: Any) -> np.ndarray:
-    """The speed-hold controller of :mod:`agents.oracle`: (n, 1) actions for set points
-    ``v_set`` and speeds ``v`` (m/s), a_req = (v_set - v) / HOLD_TIME through the env's
-    ``action_map.to_action`` (clipped to [-1, 1])."""
-    v_set = np.asarray(v_set, dtype=float)
-    v = np.asarray(v, dtype=float)
-    return action_map.to_action((v_set - v) / HOLD_TIME).reshape(-1, 1)
-
-
 class SetPointController:
     """Set-point actions and observations -> env actions, for one v1 env's layout and actions.
 
@@ -167,7 +157,9 @@ class SetPointController:
                 f"are not allowed: must be ({n}, 1)"
             )
         v_set = set_point_of_action(s.reshape(n), self.bounds)
-        return hold_action(v_set, self.speed(obs), self.action_map).astype(np.float32)
+        return (
+            hold_action(v_set, self.speed(obs), self.action_map).reshape(-1, 1).astype(np.float32)
+        )
 
 
 def controller_of_task(

@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from agents.suite_v1 import ROADS, episode_seeds
-
 from vbi_env.envs import V2_IDS
 
 __all__ = [

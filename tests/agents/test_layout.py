@@ -14,20 +14,29 @@ AGENTS = Path(__file__).resolve().parents[2] / "agents"
 
 #: each module may import agents modules of earlier layers only
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("policies", "tables", "suite_v1", "plugin"),
-    ("learned",),
+    ("policies", "tables", "suite_v1", "plugin", "roughness"),
+    ("learned", "suite_v2", "experts"),
     ("registry", "rollout_v1", "learned_v1"),
     ("rollout", "oracle", "pulsing"),
-    ("metrics", "scores"),
-    ("plots", "plots_v1"),
+    ("metrics", "scores", "set_point", "references"),
+    ("plots", "plots_v1", "discounting", "expert_calibration", "policy_search"),
     ("bench_v1",),
-    ("evaluate", "train", "train_v1"),
+    ("train", "train_v1"),
+    ("training",),
+    ("bench_v2",),
+    ("evaluate",),
 )
 #: the only imports allowed inside functions: optional, heavy libraries
 LAZY = ("torch", "stable_baselines3", "matplotlib", "rliable", "arch", "cma")
 #: the env modules an agent may import (the package's public names, the reward helpers and the
 #: SB3 adapter) besides the core's kernel threads
-ENV_MODULES = ("vbi_env.envs", "vbi_env.envs.rewards", "vbi_env.envs.sb3", "vbi_env.core")
+ENV_MODULES = (
+    "vbi_env.envs",
+    "vbi_env.envs.rewards",
+    "vbi_env.envs.sb3",
+    "vbi_env.core",
+    "vbi_env.config.canonical",
+)
 
 MODULES = sorted(p.stem for p in AGENTS.glob("*.py") if p.stem != "__init__")
 

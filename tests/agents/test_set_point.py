@@ -7,13 +7,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from agents.experts import hold_action
 from agents.oracle import HOLD_TIME, SpeedProfiles
 from agents.rollout_v1 import policy_controller, run_batch
 from agents.set_point import (
     SET_POINT_RANGES,
     SetPointController,
     action_of_set_point,
-    hold_action,
     set_point_of_action,
     set_point_policy,
     set_point_range,
@@ -140,7 +140,9 @@ def test_the_sb3_wrapper_steps_as_the_controller():
                 np.testing.assert_allclose(c(s, obs_w), 0.0, atol=1e-12)
             else:
                 s = rng.uniform(-1, 1, (n, 1))
-            u = hold_action(set_point_of_action(s[:, 0], c.bounds), c.speed(obs_p), c.action_map)
+            u = hold_action(
+                set_point_of_action(s[:, 0], c.bounds), c.speed(obs_p), c.action_map
+            ).reshape(-1, 1)
             obs_p, r_p, d_p, _ = plain.step(u.astype(np.float32))
             obs_w, r_w, d_w, _ = wrapped.step(s)
             np.testing.assert_array_equal(obs_p, obs_w)
