@@ -61,6 +61,7 @@ __all__ = [
     "SIGMA0",
     "SearchSettings",
     "SearchedSpeedPolicy",
+    "centre_parameters",
     "load_policy",
     "make_policy",
     "run_path",
@@ -135,6 +136,13 @@ def _calibration(data: str | Path | Mapping[str, Any] | None) -> dict[str, Any]:
     if data is None or isinstance(data, str | Path):
         return json.loads(Path(data or SPEED_CONTROL_DATA).read_text(encoding="utf-8"))
     return dict(data)
+
+
+def centre_parameters(task: str) -> dict[str, float]:
+    """The uninformed start: every parameter at the middle of its bounds (:data:`FAMILIES`)."""
+    if task not in FAMILIES:
+        raise ValueError(f"task = {task!r} is not allowed: must be one of {', '.join(FAMILIES)}")
+    return {k: 0.5 * (lo + hi) for k, (lo, hi) in FAMILIES[task].items()}
 
 
 def start_parameters(task: str, observation: str, calibration: Any = None) -> dict[str, float]:

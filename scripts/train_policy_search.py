@@ -1,6 +1,7 @@
-"""Structured policy search (CMA-ES) on the v1 tasks: ``agents.policy_search`` (issue 27).
+"""Structured policy search (CMA-ES) on the v2 tasks: ``agents.policy_search`` (issue 27).
 
     python scripts/train_policy_search.py --tasks speed-control braking --seeds 5
+    python scripts/train_policy_search.py --start expert   # from the experts' parameters
     python scripts/train_policy_search.py --tasks braking --observations onboard --seeds 1 \\
         --generations 5 --out /tmp/ps
 
@@ -13,7 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents.policy_search import FAMILIES, SearchSettings, train
+from agents.experts import OBSERVATION_MODES
+from agents.policy_search import FAMILIES, SearchSettings, centre_parameters, train
 
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "benchmarks" / "v2" / "models"
 
@@ -23,7 +25,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="+", choices=list(FAMILIES), default=list(FAMILIES))
     ap.add_argument(
-        "--observations", nargs="+", choices=("full", "onboard"), default=["full", "onboard"]
+        "--observations", nargs="+", choices=OBSERVATION_MODES, default=list(OBSERVATION_MODES)
+    )
+    ap.add_argument(
+        "--start",
+        choices=("centre", "expert"),
+        default="centre",
+        help="centre: every parameter at the middle of its bounds (uninformed, the default); "
+        "expert: the calibrated expert's parameters",
     )
     ap.add_argument("--seeds", type=int, default=5, help="run seeds 0 ... N-1")
     ap.add_argument("--generations", type=int, default=defaults.generations)
@@ -47,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
                     seed,
                     settings,
                     out_dir=args.out,
+                    start=centre_parameters(task) if args.start == "centre" else None,
                     log=lambda m: print(m, file=sys.stderr, flush=True),
                 )
                 print(

@@ -10,6 +10,7 @@ import pytest
 from agents.policy_search import (
     FAMILIES,
     SearchSettings,
+    centre_parameters,
     load_policy,
     make_policy,
     run_path,
@@ -84,3 +85,11 @@ def test_bad_search_input_is_refused(tmp_path):
         make_policy("braking", "full", {"deceleration": 2, "margin": 0, "release_time": 0.5})
     with pytest.raises(ValueError, match="must be a run's JSON"):
         load_policy(tmp_path / "none.json")
+
+
+def test_the_uninformed_start_is_the_middle_of_the_bounds() -> None:
+    for task, bounds in FAMILIES.items():
+        centre = centre_parameters(task)
+        assert centre == {k: (lo + hi) / 2 for k, (lo, hi) in bounds.items()}
+    with pytest.raises(ValueError, match="task = 'parking'"):
+        centre_parameters("parking")
