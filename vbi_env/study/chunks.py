@@ -43,6 +43,7 @@ __all__ = [
     "plan_chunks",
     "replay",
     "rollout",
+    "simulated",
 ]
 
 #: Crossings per rollout when the config does not say: a whole paper level, and where the
@@ -224,6 +225,41 @@ def rollout(env_kwargs: dict[str, Any], seeds: Sequence[int]) -> dict[str, np.nd
 _EXTREMES = ("dynamic_deflection", "static_deflection", "dynamic_moment", "static_moment")
 
 
+def simulated(kwargs: dict[str, Any], seeds: Sequence[int]) -> dict[str, np.ndarray]:
+    """Run the crossings ``seeds`` in one :func:`vbi_env.simulate` call (a traffic study's).
+
+    Parameters
+    ----------
+    kwargs : dict
+        Keyword arguments of ``simulate`` (``traffic``, ``road``, ``monitor``, solver keys),
+        without ``seeds``.
+    seeds : sequence of int
+        One road seed per crossing.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The arrays of :func:`rollout`, from the :class:`~vbi_env.core.CrossingResult`;
+        ``max_body_acceleration`` is nan (``simulate`` keeps no running maximum of it) and
+        ``failed`` False (a non-finite state stops the call).
+    """
+    r = simulate(**kwargs, seeds=[int(s) for s in seeds], record=(), blas_threads=None)
+    n = len(r)
+    return {
+        "daf": r.daf,
+        "max_dynamic_deflection": r.max_dynamic_deflection[:, 0],
+        "max_static_deflection": r.max_static_deflection[:, 0],
+        "lift_off": r.lift_off,
+        "min_contact_force": r.min_contact_force.min(axis=1),
+        "max_body_acceleration": np.full(n, np.nan),
+        "failed": np.zeros(n, dtype=bool),
+        "dynamic_deflection": r.max_dynamic_deflection,
+        "static_deflection": r.max_static_deflection,
+        "dynamic_moment": r.max_dynamic_moment,
+        "static_moment": r.max_static_moment,
+    }
+
+
 def chunk_spec(config: StudyConfig, chunk: Chunk, threads: int | None = 1) -> dict[str, Any]:
     """Describe a chunk plainly (picklable) for :func:`compute_chunk`.
 
@@ -239,11 +275,14 @@ def chunk_spec(config: StudyConfig, chunk: Chunk, threads: int | None = 1) -> di
     Returns
     -------
     dict
-        ``chunk`` (index), ``env_kwargs``, ``seeds``, ``threads``.
+        ``chunk`` (index), ``env_kwargs`` (a traffic study: ``simulate``, the keywords of
+        :func:`vbi_env.simulate`), ``seeds``, ``threads``.
     """
+    cell = (chunk.convention, chunk.gd, chunk.speed)
+    kwargs = config.core_kwargs(*cell) if config.traffic else config.env_kwargs(*cell)
     return {
         "chunk": chunk.index,
-        "env_kwargs": config.env_kwargs(chunk.convention, chunk.gd, chunk.speed),
+        "simulate" if config.traffic else "env_kwargs": kwargs,
         "seeds": list(chunk.seeds),
         "threads": threads,
     }
@@ -263,7 +302,10 @@ def compute_chunk(spec: dict[str, Any]) -> dict[str, Any]:
         ``{"chunk": index, <name>: list}`` with the lists of :func:`rollout`.
     """
     with blas_threads(spec.get("threads", 1)):
-        res = rollout(spec["env_kwargs"], spec["seeds"])
+        if "simulate" in spec:
+            res = simulated(spec["simulate"], spec["seeds"])
+        else:
+            res = rollout(spec["env_kwargs"], spec["seeds"])
     return {"chunk": spec["chunk"], **{k: v.tolist() for k, v in res.items()}}
 
 

@@ -35,9 +35,7 @@ field, the value and what is allowed; an unknown key names the nearest valid one
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,22 +44,21 @@ from typing import Any
 from vbi_env.config.canonical import canonical_json
 from vbi_env.config.declare import declared, keys_of, param, validate_declared
 from vbi_env.config.platoon import check_platoons, platoon_label
-from vbi_env.core import DtWarning, RoadModel, build_model, plan_crossing
-from vbi_env.core.plan import check_monitors
+from vbi_env.core import build_model
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.errors import (
     ConfigError,
     check_keys,
     fail,
 )
-from vbi_env.study.env_table import CELL_ROAD_KEYS, check_env, crossing_defaults, merge_env
-from vbi_env.study.presets import (
-    DRIVEBY_PRESETS,
-    FIELD_SPEEDS,
-    PAPER_LEVELS,
-    PRESETS,
-    QUICK_PROFILES,
+from vbi_env.study.env_table import (
+    CELL_ROAD_KEYS,
+    check_env,
+    check_env_cells,
+    crossing_defaults,
+    merge_env,
 )
+from vbi_env.study.presets import FIELD_SPEEDS, PAPER_LEVELS, PRESETS, QUICK_PROFILES, study_preset
 from vbi_env.study.sections import (
     Pair,
     Section,
@@ -69,6 +66,15 @@ from vbi_env.study.sections import (
     check_responses,
     check_sections,
     plan_sections,
+)
+from vbi_env.study.traffic_config import (
+    TrafficCase,
+    case_studies,
+    check_meeting,
+    check_traffic,
+    check_traffic_cells,
+    check_traffic_study,
+    n_cases,
 )
 from vbi_env.study.values import (
     CONVENTIONS,
@@ -205,6 +211,28 @@ class StudyConfig:
         check=check_platoons,
         allowed="a list of platoon tables {vehicles = [...], headway = [...]}",
     )
+    traffic: tuple[dict[str, Any], ...] = param(
+        (),
+        doc="one traffic case for every cell, run through simulate(traffic=...): entries "
+        "{vehicle, position (m, front axle at t = 0), speed (m/s, signed), acceleration "
+        "(m/s^2)}; the study's speed is the first entry's |speed| (empty: the env's vehicle)",
+        unit="m",
+        kind="rule",
+        check=check_traffic,
+        allowed="a list of traffic entries {vehicle, position, speed, acceleration}",
+    )
+    meeting: dict[str, Any] | None = param(
+        None,
+        doc="two vehicles crossing in opposite directions, their front axles meeting at chosen "
+        "points: each point (and each vehicle alone) at each speed run as a traffic study of its "
+        "own, reported side by side (None: no meeting)",
+        unit="m",
+        kind="rule",
+        check=check_meeting,
+        optional=True,
+        allowed="a table {vehicles = [v1, v2], points = [x_m (m) or section names], "
+        "speed_ratio = r, alone = true}, or None",
+    )
     paper_reference: bool = param(
         True,
         doc="put the paper's Table 3 beside our statistics",
@@ -255,7 +283,7 @@ class StudyConfig:
             fail(f"{path}.env", env, "expected a table (dict) of vbi/Crossing-v0 keys")
         base: dict[str, Any] = {}
         if "preset" in study:
-            base = _preset_data(study["preset"], f"{path}.study.preset")
+            base = study_preset(study["preset"], f"{path}.study.preset")
         merged_study = {**base.get("study", {}), **{k: v for k, v in study.items()}}
         merged_study.pop("preset", None)
         merged_env = merge_env(base.get("env", {}), env)
@@ -264,7 +292,9 @@ class StudyConfig:
     @classmethod
     def _build(cls, study: Mapping[str, Any], env: Mapping[str, Any], path: str) -> StudyConfig:
         values = validate_declared(cls, study, f"{path}.study")
-        cfg = cls(**values, env=check_env(env, f"{path}.env"))
+        env = check_env(env, f"{path}.env")
+        check_traffic_study(values, "speeds" in study, env, path)
+        cfg = cls(**values, env=env)
         cfg.validate_cells(path)
         return cfg
 
@@ -288,8 +318,7 @@ class StudyConfig:
         if self.name in PRESETS and f"{self.name}-quick" in PRESETS:
             twin = PRESETS[f"{self.name}-quick"]["study"]
             desc = twin["description"]
-            if "platoons" in twin:
-                extra["platoons"] = twin["platoons"]
+            extra.update({k: twin[k] for k in ("platoons", "meeting") if k in twin})
         else:
             desc = f"{self.description} (quick: {QUICK_PROFILES} profiles per cell)".strip()
         return self.replace(
@@ -313,8 +342,9 @@ class StudyConfig:
         study = self.study_dict()
         if study["chunk_size"] is None:
             del study["chunk_size"]
-        if not study["platoons"]:
-            del study["platoons"]
+        for key in ("platoons", "traffic", "meeting"):  # absent unless given
+            if not study[key]:
+                del study[key]
         return {"study": study, "env": copy.deepcopy(dict(self.env))}
 
     @property
@@ -334,8 +364,8 @@ class StudyConfig:
 
     @property
     def n_crossings(self) -> int:
-        """Crossings of the whole study (cells x profiles, x platoons if any)."""
-        return len(self.cells) * self.profiles * max(1, len(self.platoons))
+        """Crossings of the whole study (cells x profiles, x platoons or meeting cases if any)."""
+        return len(self.cells) * self.profiles * max(1, len(self.platoons)) * n_cases(self.meeting)
 
     def platoon_studies(self) -> list[tuple[str, StudyConfig]]:
         """(label, study) of each platoon: this study with that platoon as ``env.vehicle``.
@@ -349,6 +379,13 @@ class StudyConfig:
             env = {**copy.deepcopy(dict(self.env)), "vehicle": copy.deepcopy(table)}
             out.append((label, type(self)._build(study, env, f"config.platoons[{label}]")))
         return out
+
+    def traffic_studies(self) -> list[tuple[TrafficCase, StudyConfig]]:
+        """(case, study) of each meeting case, each run in ``out/<label>`` (empty: no meeting).
+
+        :func:`~vbi_env.study.traffic_config.case_studies`.
+        """
+        return case_studies(self, type(self)._build)
 
     @property
     def dt(self) -> float:
@@ -406,6 +443,9 @@ class StudyConfig:
         """``vbi_env.simulate(**kwargs, seeds=...)`` keywords of one cell (same crossings)."""
         kw = self.env_kwargs(convention, gd, speed)
         kw.pop("decision_interval", None)
+        if self.traffic:  # each entry gives its vehicle, start and speed
+            kw.pop("speed")
+            kw["traffic"] = copy.deepcopy(list(self.traffic))
         return kw
 
     def resolved_env(self) -> dict[str, Any]:
@@ -423,8 +463,9 @@ class StudyConfig:
         study = self.study_dict()
         for key in ("name", "description", "paper_reference"):
             study.pop(key)
-        if not study["platoons"]:  # the hashes of studies without platoons stay as they were
-            del study["platoons"]
+        for key in ("platoons", "traffic", "meeting"):  # the hashes of studies without them
+            if not study[key]:  # stay as they were
+                del study[key]
         return {"format": FORMAT_VERSION, "study": study, "env": self.resolved_env()}
 
     @property
@@ -449,34 +490,18 @@ class StudyConfig:
             )
         check_sections(self.base_env(), self.points, self.responses, path)
         self.platoon_studies()  # each platoon's study is validated as it is built
-        model = None
-        batch = min(self.profiles, self.chunk_size or 100)
-        for conv, _, gd, _, v in self.cells:
-            try:
-                cfg = CrossingConfig.from_kwargs(**self.env_kwargs(conv, gd, v))
-                if model is None:  # bridge, vehicle, solver and monitors are the same per cell
-                    model = build_model(cfg.bridge, cfg.vehicle, cfg.solver, cfg.monitor)
-                    check_monitors(model, f"{path}.env")
-                # the crossing plan's refusals (steps, road table); the runs' envs give the
-                # time-step warning, so it is not given twice here
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", DtWarning)
-                    plan_crossing(
-                        model,
-                        RoadModel(cfg.road),
-                        speed=v,
-                        approach_length=cfg.approach_length,
-                        tail_time=cfg.tail_time,
-                        batch=batch,
-                        path=f"{path}.env",
-                    )
-            except ConfigError as err:
-                msg = str(err).replace("vbi/Crossing-v0", f"{path}.env")
-                raise ConfigError(msg) from None
+        if self.meeting:  # each case's study is validated as it is built
+            self.traffic_studies()
+        elif self.traffic:
+            check_traffic_cells(self, path)
+        else:
+            check_env_cells(self, path)
 
     def describe(self) -> str:
         """One line: name, grid size and seeds."""
         platoons = f"{len(self.platoons)} platoon(s) x " if self.platoons else ""
+        if self.meeting:
+            platoons = f"{n_cases(self.meeting)} traffic case(s) x "
         return (
             f"{self.name}: {platoons}{len(self.levels)} level(s) x {len(self.conventions)} "
             f"convention(s) x {len(self.speeds)} speed(s) x {self.profiles} profile(s) = "
@@ -491,27 +516,6 @@ STUDY_KEYS: tuple[str, ...] = ("preset", *keys_of(StudyConfig))
 # ---------------------------------------------------------------------------------------------
 # presets
 # ---------------------------------------------------------------------------------------------
-
-
-def _preset_data(name: Any, path: str = "preset") -> dict[str, Any]:
-    if not isinstance(name, str) or name not in PRESETS:
-        if name in DRIVEBY_PRESETS:
-            fail(
-                path,
-                name,
-                "a drive-by data set, not an impact-factor study: run it with "
-                "vbi_env.study.run_driveby or vbi-study --preset",
-            )
-        known = [*PRESETS, *DRIVEBY_PRESETS]
-        near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.4)
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
-        fail(
-            path,
-            name,
-            f"unknown study preset{hint}; valid presets: {', '.join(PRESETS)}; drive-by "
-            f"presets (vbi-study, run_driveby): {', '.join(DRIVEBY_PRESETS)}",
-        )
-    return copy.deepcopy(PRESETS[name])
 
 
 def preset(name: str) -> StudyConfig:

@@ -9,6 +9,7 @@ would not run.
 from __future__ import annotations
 
 import copy
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,10 +17,12 @@ from vbi_env.config import RoadConfig, check_quantity
 from vbi_env.config.declare import keys_of
 from vbi_env.config.platoon import is_platoon
 from vbi_env.config.rigid_vehicle import is_rigid
+from vbi_env.core import DtWarning, RoadModel, build_model, plan_crossing
+from vbi_env.core.plan import check_monitors
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.errors import ConfigError, check_keys, fail
 
-__all__ = ["CELL_ROAD_KEYS", "check_env", "crossing_defaults", "merge_env"]
+__all__ = ["CELL_ROAD_KEYS", "check_env", "check_env_cells", "crossing_defaults", "merge_env"]
 
 #: env keys the study sets per cell (not allowed in ``[env]``).
 CELL_ENV_KEYS = ("speed",)
@@ -102,3 +105,45 @@ def check_env(env: Mapping[str, Any], path: str) -> dict[str, Any]:
                 )
         check_keys(road, road_template_keys(), f"{path}.road")
     return copy.deepcopy(dict(env))
+
+
+def check_env_cells(config: Any, path: str) -> None:
+    """Build every cell's env config and plan its crossing, refusing what would not run.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study (its cells, ``env_kwargs``, profiles and chunk size).
+    path : str
+        Name of the config, for the messages.
+
+    Raises
+    ------
+    ConfigError
+        A monitor where the DAF is undefined, dt against the model, a cell's step count or
+        road table (the env's name in the message replaced by ``<path>.env``).
+    """
+    model = None
+    batch = min(config.profiles, config.chunk_size or 100)
+    for conv, _, gd, _, v in config.cells:
+        try:
+            cfg = CrossingConfig.from_kwargs(**config.env_kwargs(conv, gd, v))
+            if model is None:  # bridge, vehicle, solver and monitors are the same per cell
+                model = build_model(cfg.bridge, cfg.vehicle, cfg.solver, cfg.monitor)
+                check_monitors(model, f"{path}.env")
+            # the crossing plan's refusals (steps, road table); the runs' envs give the
+            # time-step warning, so it is not given twice here
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DtWarning)
+                plan_crossing(
+                    model,
+                    RoadModel(cfg.road),
+                    speed=v,
+                    approach_length=cfg.approach_length,
+                    tail_time=cfg.tail_time,
+                    batch=batch,
+                    path=f"{path}.env",
+                )
+        except ConfigError as err:
+            msg = str(err).replace("vbi/Crossing-v0", f"{path}.env")
+            raise ConfigError(msg) from None

@@ -14,6 +14,7 @@ designs with.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,13 @@ from vbi_env.study.config import StudyConfig
 from vbi_env.study.result import StudyResult
 from vbi_env.study.store import atomic_write
 
-__all__ = ["PLATOON_COLUMNS", "PlatoonStudyResult", "platoon_result", "write_platoon_files"]
+__all__ = [
+    "PLATOON_COLUMNS",
+    "PlatoonStudyResult",
+    "platoon_result",
+    "stacked_result",
+    "write_platoon_files",
+]
 
 #: Columns put before the runs' and summary's own: the platoon's label, its vehicles and headways.
 PLATOON_COLUMNS: tuple[str, ...] = ("platoon", "vehicles", "headway")
@@ -56,6 +63,53 @@ def _describe(table: dict[str, Any]) -> tuple[int, str]:
     return cfg.n_vehicles, " ".join(f"{h:g}" for h in cfg.headway)
 
 
+def stacked_result(
+    cls: type[StudyResult],
+    config: StudyConfig,
+    parts: Sequence[tuple[dict[str, Any], StudyResult]],
+    **extra: Any,
+) -> Any:
+    """Combine the results of several studies into one ``cls`` (a :class:`StudyResult`).
+
+    Parameters
+    ----------
+    cls : type
+        The combined result's class.
+    config : StudyConfig
+        The study of which they are the parts.
+    parts : sequence of (dict, StudyResult)
+        Each part's own columns (name -> value, put first in its rows) and its result.
+    **extra
+        ``cls``'s other fields (``out``, ``elapsed``, ``platoons``, ...).
+
+    Returns
+    -------
+    StudyResult
+        ``runs``, ``summary`` and ``codes`` of every part with its columns first;
+        ``computed``/``reused`` summed over the parts.
+    """
+    import pandas as pd  # optional dependency ([study] extra)
+
+    def stacked(name: str):
+        frames = []
+        for columns, r in parts:
+            frame = getattr(r, name).copy()
+            for i, (col, value) in enumerate(columns.items()):
+                frame.insert(i, col, value)
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
+
+    return cls(
+        config=config,
+        runs=stacked("runs"),
+        summary=stacked("summary"),
+        codes=stacked("codes"),
+        computed=sum(r.computed for _, r in parts),
+        reused=sum(r.reused for _, r in parts),
+        **extra,
+    )
+
+
 def platoon_result(
     config: StudyConfig, platoons: list[tuple[str, dict[str, Any], StudyResult]], **bookkeeping
 ) -> PlatoonStudyResult:
@@ -75,28 +129,11 @@ def platoon_result(
     PlatoonStudyResult
         ``computed``/``reused`` summed over the platoons.
     """
-    import pandas as pd  # optional dependency ([study] extra)
-
-    def stacked(name: str):
-        frames = []
-        for label, table, r in platoons:
-            n, gaps = _describe(table)
-            frame = getattr(r, name).copy()
-            for i, (col, value) in enumerate(zip(PLATOON_COLUMNS, (label, n, gaps), strict=True)):
-                frame.insert(i, col, value)
-            frames.append(frame)
-        return pd.concat(frames, ignore_index=True)
-
-    return PlatoonStudyResult(
-        config=config,
-        runs=stacked("runs"),
-        summary=stacked("summary"),
-        codes=stacked("codes"),
-        computed=sum(r.computed for _, _, r in platoons),
-        reused=sum(r.reused for _, _, r in platoons),
-        platoons=platoons,
-        **bookkeeping,
-    )
+    parts = [
+        (dict(zip(PLATOON_COLUMNS, (label, *_describe(table)), strict=True)), r)
+        for label, table, r in platoons
+    ]
+    return stacked_result(PlatoonStudyResult, config, parts, platoons=platoons, **bookkeeping)
 
 
 def _num(x: float) -> str:

@@ -9,9 +9,11 @@ amplitudes in N, frequencies in Hz.
 from __future__ import annotations
 
 import copy
+import difflib
 from typing import Any
 
 from vbi_env.core import GRAVITY
+from vbi_env.errors import fail
 from vbi_env.presets import vehicle_preset
 
 #: The paper's Table 3 roughness values S_r(Omega_0), m^3 (smooth, grades A..E upper limits).
@@ -173,6 +175,48 @@ PRESETS["platoon-quick"]["study"].update(
     ),
 )
 
+#: Meeting points of the meeting preset: midspan of span 1, the interior support (the middle
+#: of the link slab between the two support lines, x = 23.05 m on the paper's bridge) and
+#: midspan of span 2 (vbi_env.study.traffic_config: section names or deck positions, m).
+MEETING_POINTS: tuple[str, ...] = ("midspan-1", "link-1-middle", "midspan-2")
+#: Speeds of the meeting preset (m/s; 36, 54 and 72 km/h), each truck's.
+MEETING_SPEEDS: tuple[float, ...] = (10.0, 15.0, 20.0)
+
+PRESETS["meeting"] = {
+    "study": {
+        "name": "meeting",
+        "description": (
+            "Two FOTON trucks crossing in opposite directions, their front axles meeting at "
+            "midspan of span 1, the interior support (link-slab middle) and midspan of span 2, "
+            "at 10, 15 and 20 m/s each, and each truck alone; deflections at those three "
+            "sections; the paper's site road (256e-6 m^3, class C) and class D (1024e-6 m^3), "
+            "at least 100 m of road before each entrance, 100 profiles each"
+        ),
+        "levels": [PAPER_SITE_ROAD, PLATOON_ROUGH_ROAD],
+        "conventions": ["iso"],
+        "speeds": list(MEETING_SPEEDS),
+        "profiles": 100,
+        "seed": 0,
+        "points": list(MEETING_POINTS),
+        "meeting": {
+            "vehicles": ["foton-dumper", "foton-dumper"],
+            "points": list(MEETING_POINTS),
+            "speed_ratio": 1.0,
+            "alone": True,
+        },
+    },
+    "env": {"approach_length": PLATOON_APPROACH},
+}
+PRESETS["meeting-quick"] = copy.deepcopy(PRESETS["meeting"])
+PRESETS["meeting-quick"]["study"].update(
+    name="meeting-quick",
+    profiles=QUICK_PROFILES,
+    description=(
+        "Quick version of meeting: the three meeting points and each truck alone at 10, 15 and "
+        f"20 m/s, classes C and D, {QUICK_PROFILES} profiles each"
+    ),
+)
+
 # ---------------------------------------------------------------------------------------------
 # the drive-by data set (vbi_env.study.driveby_config; docs/study.md "Drive-by data set")
 # ---------------------------------------------------------------------------------------------
@@ -257,3 +301,31 @@ def _driveby_quick(base: dict[str, Any]) -> dict[str, Any]:
 DRIVEBY_PRESETS["driveby-quick"] = _driveby_quick(DRIVEBY_PRESETS["driveby"])
 DRIVEBY_PRESETS["driveby-span"] = _DRIVEBY_SPAN
 DRIVEBY_PRESETS["driveby-span-quick"] = _driveby_quick(_DRIVEBY_SPAN)
+
+
+def study_preset(name: Any, path: str = "preset") -> dict[str, Any]:
+    """Return a copy of the study preset ``name``'s tables (``{"study": ..., "env": ...}``).
+
+    Raises
+    ------
+    ConfigError
+        ``name`` is no study preset (a drive-by preset's name says so; a near name is offered).
+    """
+    if not isinstance(name, str) or name not in PRESETS:
+        if isinstance(name, str) and name in DRIVEBY_PRESETS:
+            fail(
+                path,
+                name,
+                "a drive-by data set, not an impact-factor study: run it with "
+                "vbi_env.study.run_driveby or vbi-study --preset",
+            )
+        known = [*PRESETS, *DRIVEBY_PRESETS]
+        near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.4)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        fail(
+            path,
+            name,
+            f"unknown study preset{hint}; valid presets: {', '.join(PRESETS)}; drive-by "
+            f"presets (vbi-study, run_driveby): {', '.join(DRIVEBY_PRESETS)}",
+        )
+    return copy.deepcopy(PRESETS[name])

@@ -436,7 +436,12 @@ def write_report(result: Any, out: Path) -> Path:
         f"{cfg.seed} + j at every level, convention and speed (same phases, amplitudes scale "
         "with sqrt(S_r)).",
         f"- Env overrides (`vbi/Crossing-v0`): {f'`{dict(cfg.env)}`' if cfg.env else 'none'}; "
-        "every crossing is one episode of a native vector-env rollout.",
+        + (
+            f"traffic `{list(cfg.traffic)}`: every crossing is one row of a batched "
+            "`vbi_env.simulate(traffic=...)` call (docs/model.md §13)."
+            if cfg.traffic
+            else "every crossing is one episode of a native vector-env rollout."
+        ),
         "- Files: `runs.csv` (one row per crossing, with its seed and chunk), `summary.csv` "
         "(one row per response × section × convention × level × speed), `codes.csv` "
         "(P(1+IM > each code value)), `study.json` (config and hash).",

@@ -30,6 +30,7 @@ from vbi_env.study.report import write_report
 from vbi_env.study.result import StudyResult, make_result
 from vbi_env.study.store import ResultsStore, stored_config
 from vbi_env.study.summary import code_exceedance, order_key, summarise
+from vbi_env.study.traffic_report import traffic_result, write_traffic_files
 
 __all__ = ["load_study", "run_study"]
 
@@ -86,9 +87,9 @@ def run_study(
     if config is None and resume and out_path is not None and (out_path / "study.json").exists():
         config = stored_config(out_path)
     cfg = coerce_config(config)
-    if cfg.platoons:
+    if cfg.platoons or cfg.meeting:
         args = (resume, workers, scheduler, progress, figures, threads)
-        result = _run_platoons(cfg, out_path, *args)
+        result = _run_parts(cfg, out_path, *args)
         result.elapsed = time.perf_counter() - t0
         return result
     store = None if out_path is None else ResultsStore(out_path, cfg)
@@ -98,22 +99,31 @@ def run_study(
     return result
 
 
-def _run_platoons(cfg, out_path, resume, workers, scheduler, progress, figures, threads):
-    """Run a study of platoons: one study per platoon in ``out/<label>``, then side by side.
+def _run_parts(cfg, out_path, resume, workers, scheduler, progress, figures, threads):
+    """Run a study of platoons or a meeting study: one study per part in ``out/<label>``.
 
-    Each platoon's study is a complete study of its own (resumable alone); ``out`` gets
-    ``platoons.csv``, ``report.md`` and the headway figure (:mod:`~vbi_env.study.platoon_report`).
+    A part is a platoon (the study with it as ``env.vehicle``) or a meeting's case at one speed
+    (a traffic study); each is a complete study of its own (resumable alone). ``out`` gets the
+    parts side by side: ``platoons.csv`` (:mod:`~vbi_env.study.platoon_report`) or
+    ``meeting.csv`` (:mod:`~vbi_env.study.traffic_report`), ``report.md`` and a figure.
     """
+    if cfg.meeting:
+        parts = [(case.label, case, sub) for case, sub in cfg.traffic_studies()]
+        combine, write = traffic_result, write_traffic_files
+    else:
+        studies = zip(cfg.platoon_studies(), cfg.platoons, strict=True)
+        parts = [(label, dict(table), sub) for (label, sub), table in studies]
+        combine, write = platoon_result, write_platoon_files
     done = []
-    for (label, sub), table in zip(cfg.platoon_studies(), cfg.platoons, strict=True):
+    for label, what, sub in parts:
         store = None if out_path is None else ResultsStore(out_path / label, sub)
         with contextlib.nullcontext() if store is None else store.locked():
             r = _run(sub, store, resume, workers, scheduler, progress, figures, threads)
-        done.append((label, dict(table), r))
-    result = platoon_result(cfg, done, out=out_path)
+        done.append((label, what, r))
+    result = combine(cfg, done, out=out_path)
     if out_path is not None:
         result.files = [f for _, _, r in done for f in r.files]
-        result.files += write_platoon_files(result, out_path, figures)
+        result.files += write(result, out_path, figures)
     return result
 
 
@@ -164,8 +174,9 @@ def _run(cfg, store, resume, workers, scheduler, progress, figures, threads) -> 
     )
     if store is not None:
         result.files = store.finish(ordered, summary, codes)
-        if figures:
+        if figures and not cfg.traffic:  # Figs. 5 and 7 draw the env's one vehicle
             result.files += make_figures(result, store.out, rough=PAPER_SITE_ROAD)
+        if figures:
             result.files += make_extra_figures(result, store.out)
         result.files.append(write_report(result, store.out))
     return result
