@@ -42,7 +42,7 @@ ALLOWED: dict[str, set[str]] = {
     "env_table": set(),
     "platoon_report": {"config", "result", "store"},
     # traffic and the meeting study (docs/study.md, "Traffic: vehicles meeting on the deck")
-    "traffic_report": {"config", "platoon_report", "result", "store", "traffic_config"},
+    "traffic_report": {"config", "figures", "platoon_report", "result", "traffic_config"},
     "traffic_config": {"sections"},
     "presets": set(),
     "values": set(),

@@ -219,6 +219,7 @@ BAD = [
     ({"meeting": {"vehicles": ["foton-dumper", "x"]}}, {}, "config.study.meeting.vehicles[1]"),
     ({"meeting": {"points": ["midspan-3"]}}, {}, "config.study.meeting.points[0] = 'midspan-3'"),
     ({"meeting": {"points": [30.0]}}, {}, "config.study.meeting.points[0] = 30.0"),
+    ({"meeting": {"points": [0.0]}}, {}, "config.study.meeting.points[0] = 0.0"),
     ({"meeting": {"points": [5.0, 5.0]}}, {}, "config.study.meeting.points[1] = 5.0"),
     ({"meeting": {"points": []}}, {}, "config.study.meeting.points = []"),
     ({"meeting": {"speed_ratio": 0.0}}, {}, "config.study.meeting.speed_ratio = 0.0"),

@@ -14,7 +14,7 @@ designs with.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ __all__ = [
     "PlatoonStudyResult",
     "platoon_result",
     "stacked_result",
+    "write_parts_files",
     "write_platoon_files",
 ]
 
@@ -209,6 +210,41 @@ def _figure(result: PlatoonStudyResult, path: Path) -> Path | None:
     return path
 
 
+def write_parts_files(
+    result: StudyResult,
+    out: Path,
+    table: str,
+    text: str,
+    figure: Callable[[Path], Path | None] | None = None,
+) -> list[Path]:
+    """Write a study of parts' files in ``out``: its summary rows, report.md and a figure.
+
+    Parameters
+    ----------
+    result : StudyResult
+        The combined result (its ``summary`` with the parts' columns).
+    out : pathlib.Path
+        The folder.
+    table : str
+        File name of the summary rows (``platoons.csv``, ``meeting.csv``).
+    text : str
+        The report.
+    figure : callable or None
+        ``figure(out)`` draws the figure and returns its path (None: no figure to draw).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = Path(out)
+    files = [out / table, out / "report.md"]
+    atomic_write(files[0], result.summary.to_csv(index=False))
+    atomic_write(files[1], text)
+    drawn = None if figure is None else figure(out)
+    return files + ([] if drawn is None else [drawn])
+
+
 def write_platoon_files(result: PlatoonStudyResult, out: Path, figures: bool = True) -> list[Path]:
     """Write ``platoons.csv``, ``report.md`` and (with ``figures``) the headway figure in ``out``.
 
@@ -217,11 +253,5 @@ def write_platoon_files(result: PlatoonStudyResult, out: Path, figures: bool = T
     list of Path
         The files written.
     """
-    out = Path(out)
-    files = [out / "platoons.csv", out / "report.md"]
-    atomic_write(files[0], result.summary.to_csv(index=False))
-    atomic_write(files[1], report_text(result))
-    if figures:
-        fig = _figure(result, out / "fig_platoon_headway.png")
-        files += [] if fig is None else [fig]
-    return files
+    figure = (lambda o: _figure(result, o / "fig_platoon_headway.png")) if figures else None
+    return write_parts_files(result, out, "platoons.csv", report_text(result), figure)

@@ -37,7 +37,7 @@ from vbi_env.core.plan import check_monitors
 from vbi_env.core.traffic import traffic_case
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.errors import ConfigError, check_flag, check_keys, check_real, check_sequence, fail
-from vbi_env.study.sections import standard_sections
+from vbi_env.study.sections import resolve_points
 
 __all__ = [
     "MEETING_DEFAULTS",
@@ -119,10 +119,10 @@ def check_meeting(path: str, value: Any) -> dict[str, Any] | None:
         Name of the key, for the messages.
     value : Any
         None or a table: ``vehicles`` two vehicle settings (vehicle 1 drives towards increasing
-        x, vehicle 2 towards x = 0), ``points`` the meeting points (deck positions in m, or
-        standard section names such as ``"midspan-1"``, ``"link-1-middle"``, or ``"support-j"``,
-        the j-th support line), ``speed_ratio`` v2 / v1 (> 0), ``alone`` (run each vehicle
-        alone too).
+        x, vehicle 2 towards x = 0), ``points`` the meeting points (deck positions 0 < x_m < L
+        in m, or standard section names such as ``"midspan-1"``, ``"link-1-middle"``,
+        :mod:`vbi_env.study.sections`), ``speed_ratio`` v2 / v1 (> 0), ``alone`` (run each
+        vehicle alone too).
 
     Returns
     -------
@@ -148,7 +148,7 @@ def check_meeting(path: str, value: Any) -> dict[str, Any] | None:
                 fail(where, p, "must be a deck position (m) or a section name")
             points.append(p.strip())
         else:
-            points.append(check_real(where, p, low=0.0, unit="m"))
+            points.append(check_real(where, p, low=0.0, low_open=True, unit="m"))
     for i, p in enumerate(points):
         if points.index(p) != i:
             fail(f"{path}.points[{i}]", p, "must not repeat a meeting point")
@@ -282,27 +282,13 @@ def meeting_start(x_m: float, v1: float, v2: float, length: float, a: float) -> 
 
 
 def _points(meeting: Mapping[str, Any], bridge: Any, path: str) -> list[tuple[str, str, float]]:
-    """(label, as given, x_m in m) of each meeting point on the built bridge."""
-    length = float(bridge.length)
-    names = {s.name: float(s.x) for s in standard_sections(bridge)}
-    for j, s in enumerate(sorted(float(s.x) for s in bridge.supports)):
-        names[f"support-{j + 1}"] = s
-    out = []
-    for i, p in enumerate(meeting["points"]):
-        if isinstance(p, str):
-            if p not in names:
-                fail(
-                    f"{path}.study.meeting.points[{i}]",
-                    p,
-                    f"must be a deck position in [0, {length:g}] m or a section name: "
-                    f"{', '.join(names)}",
-                )
-            out.append((p, p, names[p]))
-        elif p > length:
-            fail(f"{path}.study.meeting.points[{i}]", p, f"must lie on the deck, [0, {length:g}] m")
-        else:
-            out.append((f"{p:g}m", f"{p:g}", float(p)))
-    return out
+    """(label, as given, x_m in m) of each meeting point on the built bridge.
+
+    The points resolve as ``study.points`` does (:func:`~vbi_env.study.sections.resolve_points`):
+    a standard section's name, or a deck position 0 < x < L (m).
+    """
+    sections = resolve_points(meeting["points"], (), bridge, 0.0, f"{path}.study.meeting.points")
+    return [(f"{s.x:g}m", f"{s.x:g}", s.x) if s.given else (s.name, s.name, s.x) for s in sections]
 
 
 def meeting_cases(

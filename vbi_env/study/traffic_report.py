@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from vbi_env.study.config import StudyConfig
-from vbi_env.study.platoon_report import stacked_result
+from vbi_env.study.figures import new_figure, save_figure
+from vbi_env.study.platoon_report import stacked_result, write_parts_files
 from vbi_env.study.result import StudyResult
-from vbi_env.study.store import atomic_write
 from vbi_env.study.traffic_config import TrafficCase
 
 __all__ = ["TRAFFIC_COLUMNS", "TrafficStudyResult", "traffic_result", "write_traffic_files"]
@@ -158,18 +158,14 @@ def report_text(result: TrafficStudyResult) -> str:
 
 def _figure(result: TrafficStudyResult, path: Path) -> Path | None:
     """Mean 1+IM against x_m per speed, one panel per level; each vehicle alone dashed/dotted."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     runs = result.runs
     meets = runs[runs.kind == "meeting"]
     if meets.empty:
         return None
     levels = result.config.levels
-    fig, axes = plt.subplots(1, len(levels), figsize=(5.0 * len(levels), 4.0), squeeze=False)
-    for ax, (li, gd) in zip(axes[0], enumerate(levels), strict=True):
+    fig = new_figure(5.0 * len(levels), 4.0)
+    for li, gd in enumerate(levels):
+        ax = fig.add_subplot(1, len(levels), li + 1)
         for k, v in enumerate(result.config.speeds):
             color = f"C{k}"
             rows = meets[(meets.level == li) & (meets.speed == v)]
@@ -184,9 +180,7 @@ def _figure(result: TrafficStudyResult, path: Path) -> Path | None:
         ax.set_title(f"S_r {gd * 1e6:g}e-6 m³; dashed: vehicle 1 alone, dotted: 2", fontsize=9)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def write_traffic_files(result: TrafficStudyResult, out: Path, figures: bool = True) -> list[Path]:
@@ -197,11 +191,5 @@ def write_traffic_files(result: TrafficStudyResult, out: Path, figures: bool = T
     list of Path
         The files written.
     """
-    out = Path(out)
-    files = [out / "meeting.csv", out / "report.md"]
-    atomic_write(files[0], result.summary.to_csv(index=False))
-    atomic_write(files[1], report_text(result))
-    if figures:
-        fig = _figure(result, out / MEETING_FIGURE)
-        files += [] if fig is None else [fig]
-    return files
+    figure = (lambda o: _figure(result, o / MEETING_FIGURE)) if figures else None
+    return write_parts_files(result, out, "meeting.csv", report_text(result), figure)
