@@ -34,11 +34,11 @@ import numpy as np
 
 from agents.experts import BrakingExpert, SpeedControlExpert
 from agents.learned_v1 import parse_run_stem
-from agents.oracle import constant_grid
+from agents.oracle import SpeedProfiles, constant_grid
 from agents.plots_v1 import plot_pareto_v1
 from agents.plugin import load_callable
 from agents.policy_search import load_policy as load_search_policy
-from agents.references import LADDER, best_known, ladder, optimise
+from agents.references import LADDER, Families, OnsetProfiles, best_known, ladder, optimise
 from agents.rollout_v1 import policy_controller, run_batch
 from agents.scores import aggregate, condition_normalised_score, score_matrix
 from agents.suite_v1 import provenance
@@ -67,6 +67,7 @@ __all__ = [
     "markdown_v2",
     "parser",
     "references_v2",
+    "replay",
     "run",
     "run_suite_v2",
 ]
@@ -242,6 +243,44 @@ def _play(task, runs, observation, refs, config=None):
     return stats
 
 
+def replay(task: str, published: Mapping[str, Any], refs: Mapping[str, Any]) -> dict[str, Any]:
+    """The optimiser's solutions of one test set replayed on another's episodes.
+
+    Each episode of ``refs`` takes the solution of the ``published`` episode of its road class
+    with the nearest initial speed (what a policy that memorised the published set would do on
+    episodes it has not seen: the first observation gives the class and the initial speed
+    away), started at its own initial speed; privileged like the references (exact speed and
+    position). Returns the stats of :func:`_play` for one run.
+    """
+    opt_p, opt_t = published["optimiser"], refs["optimiser"]
+    roads_p = np.asarray(published["roads"])
+    v0_p, v0_t = np.asarray(opt_p["initial_speed"]), np.asarray(opt_t["initial_speed"])
+    pick = []
+    for road, v in zip(refs["roads"], v0_t, strict=True):
+        same = np.flatnonzero(roads_p == road)
+        if not same.size:
+            raise ValueError(f"road class {road!r} has no episode in the published test set")
+        pick.append(int(same[np.argmin(np.abs(v0_p[same] - v))]))
+    families = [opt_p["family"][j] for j in pick]
+    parts = []
+    for i, (j, fam) in enumerate(zip(pick, families, strict=True)):
+        if fam == "onset":
+            x, a, vf = opt_p["onset"][j]
+            parts.append((1, OnsetProfiles([v0_t[i]], [x], [a], [vf])))
+        elif fam == "knots":  # the published profile from this episode's initial speed
+            knots = np.array(opt_p["knots"][j], dtype=float)
+            knots[0] = v0_t[i]
+            parts.append((1, SpeedProfiles(knots[None, :])))
+        else:  # a held speed: the published hindsight constant, or the initial speed
+            v = published["hindsight_speed"][j] if fam == "hindsight" else v0_t[i]
+            parts.append((1, SpeedProfiles(np.array([[v]], dtype=float))))
+    out = run_batch(task, refs["seeds"], refs["roads"], Families(parts))
+    stats = {k: out[k][None, :] for k in ("return", "daf", "travel_time")}
+    stats.update(payload=out["payload"], initial_speed=out["initial_speed"])
+    stats["config_hash"] = out.config_hash
+    return stats
+
+
 def _summary(base, stats, scores, roads, order, reps, beats):
     rows = []
     for road in [*order, "all"]:
@@ -316,6 +355,9 @@ def run_suite_v2(
                         continue
                     runs = list(made) if isinstance(made, list | tuple) else [made]
                     scored[(name, mode)] = _play(tid, runs, mode, refs)
+            first = test_seed_list[0]
+            if s != first:  # the first set's solutions replayed on this one: memorising fails
+                scored[(f"replay (S={first})", "any")] = replay(tid, all_refs[first], refs)
             optimiser = refs["oracle"]["return"]
             top, beaten = best_known(
                 optimiser, {f"{n} ({m})": st["return"] for (n, m), st in scored.items()}

@@ -225,7 +225,8 @@ def optimise(
     config: Mapping[str, Any] | None = None,
     log: Any = None,
 ) -> dict[str, Any]:
-    """The oracle of each episode: the best of both CMA-ES families and of ``start``.
+    """The oracle of each episode: the best of both CMA-ES families, of ``start`` and of holding
+    the initial speed.
 
     Parameters
     ----------
@@ -244,9 +245,9 @@ def optimise(
     -------
     dict
         Per episode: ``return``, ``daf``, ``travel_time``; ``family`` (``"hindsight"``,
-        ``"knots"`` or ``"onset"``: which found the best), ``knots`` (n, K) set points (m/s) of
-        the best knot profile, ``onset`` (n, 3): x_on (m), a (m/s^2), v_f (m/s) of the best
-        onset profile, ``initial_speed`` (m/s), ``evaluations`` per episode.
+        ``"hold"``, ``"knots"`` or ``"onset"``: which found the best), ``knots`` (n, K) set
+        points (m/s) of the best knot profile, ``onset`` (n, 3): x_on (m), a (m/s^2), v_f
+        (m/s) of the best onset profile, ``initial_speed`` (m/s), ``evaluations`` per episode.
     """
     import cma  # imports scipy.stats and matplotlib: only when an oracle runs
 
@@ -315,6 +316,13 @@ def optimise(
     best_knots = np.column_stack([v0, np.repeat(v_hind[:, None], budget.knots - 1, axis=1)])
     best_onset = np.stack([np.full(n, x_hi), np.zeros(n), v0], axis=1)
     fam_best = {fam: np.full(n, -np.inf) for fam in starts}
+    # one more candidate per episode: holding the initial speed (u = 0), the plain member of
+    # both families that neither search starts from
+    hold = run_batch(task, seeds, roads, SpeedProfiles(v0[:, None]), config=config)
+    better = hold["return"] > best["return"]
+    family[better] = "hold"
+    for key in _FIELDS:
+        best[key][better] = hold[key][better]
     for g in range(max(budget.generations, budget.onset_generations)):
         parts, asked, meta = [], {}, []
         for fam, (pop, gens) in sizes.items():

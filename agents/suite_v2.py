@@ -158,8 +158,10 @@ class BudgetV2:
     bootstrap_reps: int
 
     def optimiser_evaluations(self) -> int:
-        """Episodes the optimiser runs per test episode (both families)."""
-        return self.population * self.generations + self.onset_population * self.onset_generations
+        """Episodes the optimiser runs per test episode (both families and the hold)."""
+        return (
+            self.population * self.generations + self.onset_population * self.onset_generations + 1
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The budget as plain values (recorded with the results)."""
