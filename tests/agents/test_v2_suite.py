@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.bench_v2 import episodes_v2, run_suite_v2
+from agents.bench_v2 import episodes_v2, references_v2, replay, run_suite_v2
 from agents.evaluate import main
 from agents.references import OnsetProfiles, best_known, ladder, optimise
 from agents.rollout_v1 import policy_controller, run_batch
@@ -165,3 +165,13 @@ def test_cli_refuses_bad_test_seeds_before_running(capsys) -> None:
 def test_quick_budget_is_the_documented_one() -> None:
     assert QUICK_V2.roads == ("A", "D")
     assert QUICK_V2.test_episodes == QUICK_V2.validation_episodes == 2
+
+
+def test_the_optimisers_solutions_replay_and_a_replay_elsewhere_is_bounded() -> None:
+    tid = TASKS_V2["braking"]
+    refs = references_v2(tid, TINY, [11, 12])
+    same = replay(tid, refs[11], refs[11])  # its own episodes: the optimiser's returns again
+    np.testing.assert_allclose(same["return"][0], refs[11]["oracle"]["return"], rtol=1e-6)
+    other = replay(tid, refs[11], refs[12])  # memorised solutions on unseen episodes
+    assert np.all(np.isfinite(other["return"]))
+    assert set(refs[11]["optimiser"]["family"]) <= {"hindsight", "hold", "knots", "onset"}
