@@ -41,6 +41,14 @@ def _read(out, names=("meeting.csv", "report.md")):
 def test_the_meeting_presets_grid():
     cfg = preset("meeting")
     assert cfg.meeting["points"] == list(MEETING_POINTS) and cfg.speeds == MEETING_SPEEDS
+    slow = StudyConfig.from_dict(
+        {
+            "study": {**cfg.study_dict(), "meeting": {**cfg.meeting, "speed_ratio": 0.5}},
+            "env": cfg.env,
+        }
+    )  # vehicle 2 at half the speed
+    case, sub = slow.traffic_studies()[1]
+    assert case.case == "alone-2" and sub.speeds == (10.0,) and sub.traffic[0]["speed"] == -5.0
     cases = cfg.traffic_studies()
     assert len(cases) == 5 * 3 and cfg.n_crossings == 15 * 2 * 100
     assert [c.label for c, _ in cases[:5]] == [
@@ -208,7 +216,7 @@ BAD = [
     ({"traffic": [{**TRUCK, "vehicle": "foton-dumpr"}]}, {}, "config.study.traffic[0].vehicle"),
     ({"traffic": [{**TRUCK, "position": 100.0}]}, {}, "traffic[0].position = 100.0"),
     ({"traffic": [{**TRUCK, "position": -20.0, "acceleration": -5.0}]}, {}, "acceleration = -5.0"),
-    ({"traffic": [TRUCK], "speeds": [12.0]}, {}, "config.study.speeds = [12.0]"),
+    ({"traffic": [TRUCK], "speeds": [12.0, 15.0]}, {}, "config.study.speeds = [12.0, 15.0]"),
     ({"traffic": [TRUCK]}, {"vehicle": "two-axle-truck"}, "config.env.vehicle"),
     ({"traffic": [TRUCK]}, {"approach_length": 2.0}, "config.env.approach_length = 2.0"),
     ({"traffic": [TRUCK], "meeting": {}}, {}, "config.study.meeting"),

@@ -215,7 +215,8 @@ class StudyConfig:
         (),
         doc="one traffic case for every cell, run through simulate(traffic=...): entries "
         "{vehicle, position (m, front axle at t = 0), speed (m/s, signed), acceleration "
-        "(m/s^2)}; the study's speed is the first entry's |speed| (empty: the env's vehicle)",
+        "(m/s^2)}; the study's one speed labels the rows (default: the first entry's |speed|) "
+        "(empty: the env's vehicle)",
         unit="m",
         kind="rule",
         check=check_traffic,

@@ -3,7 +3,8 @@
 A study with ``traffic`` runs every crossing as ``vbi_env.simulate(traffic=[...])`` (docs/model.md
 §13): the entries exactly as ``simulate`` takes them (vehicle, front-axle position x0 in m,
 signed speed in m/s, acceleration in m/s^2), the same for every cell (levels x conventions);
-its one speed is the first entry's |speed|. A study with ``meeting`` runs two vehicles crossing
+its one speed (m/s), the speed its rows are reported under, is the first entry's |speed|
+unless ``speeds`` says otherwise. A study with ``meeting`` runs two vehicles crossing
 in opposite directions whose front axles meet at chosen points of the deck, at each of the
 study's speeds, and each vehicle alone, every case a ``traffic`` study of its own (like a
 platoon, :mod:`vbi_env.study.traffic_report`).
@@ -169,8 +170,9 @@ def check_traffic_study(
 ) -> None:
     """Refuse what a study with ``traffic`` or ``meeting`` cannot combine; set its speeds.
 
-    With ``traffic`` the study's one speed is the first entry's |speed| (m/s): ``speeds`` is
-    set to it when not given, and refused if it says otherwise. Changes ``values`` in place.
+    With ``traffic`` the study has one speed (m/s), the speed its rows are reported under
+    (each entry drives at its own): the first entry's |speed| when ``speeds`` is not given (a
+    meeting's cases give vehicle 1's speed v). Changes ``values`` in place.
 
     Parameters
     ----------
@@ -188,7 +190,7 @@ def check_traffic_study(
     ConfigError
         ``traffic`` with ``meeting`` or ``platoons``, ``meeting`` with ``platoons``, an
         ``[env]`` key of :data:`TRAFFIC_ENV_KEYS` with ``traffic``, ``env.vehicle`` with
-        ``meeting``; a ``speeds`` other than the traffic's.
+        ``meeting``; more than one speed with ``traffic``.
     """
     traffic, meeting = values["traffic"], values["meeting"]
     for key, other in (("traffic", "meeting"), ("traffic", "platoons"), ("meeting", "platoons")):
@@ -203,16 +205,15 @@ def check_traffic_study(
         for key in TRAFFIC_ENV_KEYS if traffic else ("vehicle",):
             if key in env:
                 fail(f"{path}.env.{key}", env[key], f"cannot be given with study.{name}: {why}")
-    if traffic:
-        speed = abs(traffic[0]["speed"])
-        if speeds_given and tuple(values["speeds"]) != (speed,):
-            fail(
-                f"{path}.study.speeds",
-                list(values["speeds"]),
-                f"must be [{speed:g}] with study.traffic (its first entry's |speed|, m/s), or "
-                "left out",
-            )
-        values["speeds"] = (speed,)
+    if traffic and not speeds_given:
+        values["speeds"] = (abs(traffic[0]["speed"]),)
+    elif traffic and len(values["speeds"]) != 1:
+        fail(
+            f"{path}.study.speeds",
+            list(values["speeds"]),
+            "must be one speed (m/s) with study.traffic: the speed its rows are reported under "
+            f"(left out: the first entry's |speed|, {abs(traffic[0]['speed']):g} m/s)",
+        )
 
 
 @dataclass(frozen=True)
