@@ -3,8 +3,10 @@
 The keyword arguments are a random valid configuration (:mod:`vbi_env.fuzz.configs`) with, for
 some cases, one to three mutations (:mod:`vbi_env.fuzz.mutations`). A target is
 ``"simulate"``, ``"make:<id>"`` (``gymnasium.make``) or ``"make_vec:<id>"``
-(``gymnasium.make_vec``) of every env id, v0 and v1, or ``"study"`` (the study config,
-validated, not run). :func:`cases` gives the cases of a run, each a fixed function of the
+(``gymnasium.make_vec``) of every env id, v0 and v1, ``"study"`` (the study config,
+validated, not run) or ``"traffic"`` (``simulate(traffic=...)``: a random mix of vehicles,
+directions, accelerations and starts; its faults, :func:`~vbi_env.fuzz.mutations.mutate_traffic`,
+must raise a ``ConfigError``). :func:`cases` gives the cases of a run, each a fixed function of the
 run's seed and its index.
 """
 
@@ -17,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from vbi_env.envs import ENV_DEFINITIONS
-from vbi_env.fuzz.configs import random_env_kwargs, random_simulate, random_study
-from vbi_env.fuzz.mutations import mutate
+from vbi_env.fuzz.configs import random_env_kwargs, random_simulate, random_study, random_traffic
+from vbi_env.fuzz.mutations import mutate, mutate_traffic
 
 __all__ = ["TARGETS", "Case", "cases", "make_case"]
 
@@ -28,6 +30,7 @@ TARGETS: tuple[str, ...] = (
     *(f"make:{i}" for i in ENV_DEFINITIONS),
     *(f"make_vec:{i}" for i in ENV_DEFINITIONS),
     "study",
+    "traffic",
 )
 
 
@@ -60,6 +63,8 @@ def make_case(
     seed = int(rng.integers(2**31))
     if target == "simulate":
         kw = random_simulate(rng)
+    elif target == "traffic":
+        kw = random_traffic(rng)
     elif target == "study":
         kw = random_study(rng)
     else:
@@ -71,7 +76,7 @@ def make_case(
     muts: list[str] = []
     if rng.random() < p_mutate:
         for _ in range(int(rng.choice([1, 1, 1, 2, 3]))):
-            kw, what = mutate(rng, kw)
+            kw, what = (mutate_traffic if target == "traffic" else mutate)(rng, kw)
             muts.append(what)
     return Case(target, kw, muts, seed)
 

@@ -5,7 +5,8 @@ configuration from a :class:`numpy.random.Generator` (:mod:`vbi_env.fuzz.mutatio
 some). The v1 ids (:func:`random_v1_env_kwargs`) drive a rigid-body vehicle preset and draw
 their road classes, payload levels, speed bounds, actuator interval, observation mode (and the
 road preview's keys), sensor noise, speed-floor rule and reward weights as well (their v2 ids
-alike).
+alike). A traffic (:func:`random_traffic`) mixes every vehicle kind in both directions, at
+constant speed, accelerating or braking, from starts before, on or beyond the deck.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ __all__ = [
     "random_simulate",
     "random_solver",
     "random_study",
+    "random_traffic",
+    "random_traffic_entries",
     "random_v1_env_kwargs",
     "random_vehicle",
     "small_bridge",
@@ -243,6 +246,98 @@ def random_simulate(rng: np.random.Generator) -> dict[str, Any]:
     return out
 
 
+#: the vehicle kinds of a random traffic: independent axles, rigid bodies, articulated
+_TRAFFIC_PRESETS = ("foton-dumper", "yang-yau-sprung-mass", "two-axle-truck", "foton-dumper-rigid")
+_TRAFFIC_ARTICULATED = ("hs20-44", "five-axle-semitrailer")
+
+
+def _traffic_vehicle(rng: np.random.Generator) -> Any:
+    """Draw a traffic entry's vehicle: a preset of any kind, random axles or a platoon."""
+    kind = rng.choice(["preset", "articulated", "axles", "platoon"], p=[0.4, 0.2, 0.25, 0.15])
+    if kind == "preset":
+        return str(rng.choice(_TRAFFIC_PRESETS))
+    if kind == "articulated":
+        return str(rng.choice(_TRAFFIC_ARTICULATED))
+    if kind == "axles":
+        return random_vehicle(rng)
+    n = int(rng.integers(2, 4))
+    return {"vehicles": ["foton-dumper"] * n, "headway": float(rng.uniform(2.5, 8.0))}
+
+
+def random_traffic_entries(rng: np.random.Generator, length: float) -> list[dict[str, Any]]:
+    """Draw 1-3 valid traffic entries on a deck of ``length`` (m) in both directions.
+
+    Each front axle starts up to 10 m before its entrance or on the deck's first 80 %, drives
+    either way at 5-20 m/s, at constant speed, accelerating (0.5-3 m/s^2) or braking (1-4
+    m/s^2, never so hard that it stops before the deck).
+    """
+    out = []
+    for _ in range(int(rng.integers(1, 4))):
+        direction = 1 if rng.random() < 0.5 else -1
+        speed = float(rng.uniform(5.0, 20.0))
+        p0 = float(rng.uniform(-10.0, 0.8 * length))  # along the path: 0 at its entrance
+        r = rng.random()
+        accel = 0.0 if r < 0.4 else float(rng.uniform(0.5, 3.0) if r < 0.7 else -rng.uniform(1, 4))
+        if accel < 0.0 and p0 < 0.0:  # it must reach the deck: braking distance > -p0
+            accel = max(accel, -0.9 * speed * speed / (2.0 * -p0))
+        entry = {
+            "vehicle": _traffic_vehicle(rng),
+            "position": round(p0 if direction > 0 else length - p0, 6),
+            "speed": direction * speed,
+        }
+        if accel != 0.0 or rng.random() < 0.3:
+            entry["acceleration"] = accel
+        out.append(entry)
+    return out
+
+
+#: the records a traffic runs (every one of ``simulate``)
+_TRAFFIC_RECORDS = (
+    "deflection",
+    "bending_moment",
+    "contact_force",
+    "vehicle",
+    "position",
+    "static_deflection",
+    "vehicle_acceleration",
+    "contact_response",
+)
+
+
+def random_traffic(rng: np.random.Generator) -> dict[str, Any]:
+    """Draw valid keyword arguments of ``simulate(traffic=...)``: a random mix on a small deck.
+
+    Vehicles of every kind (independent axles, rigid bodies, articulated, platoons) in both
+    directions, at constant speed, accelerating or braking, starting before, on or beyond the
+    deck; the solver options a traffic takes (Newmark, the equilibrium start).
+    """
+    n = int(rng.integers(1, 3))
+    spans = [round(float(rng.uniform(8.0, 20.0)), 2) for _ in range(n)]
+    bridge: dict[str, Any] = {"spans": spans, **_section(rng)}
+    bridge["element_length"] = round(min(spans) / int(rng.integers(3, 8)), 3)
+    if rng.random() < 0.3:
+        bridge["damping"] = _damping(rng)
+    solver = random_solver(rng)
+    for key in ("integrator", "rk_rtol", "initial_state"):  # a traffic runs Newmark, at rest
+        solver.pop(key, None)
+    solver["dt"] = 5e-4  # the stiffest of these decks' first modes is near 460 Hz
+    out: dict[str, Any] = {
+        "bridge": bridge,
+        "traffic": random_traffic_entries(rng, sum(spans)),
+        "road": random_road(rng),
+        "seeds": [int(s) for s in rng.integers(0, 2**31, size=rng.integers(1, 4))],
+        "record": tuple(
+            str(x) for x in rng.choice(_TRAFFIC_RECORDS, size=rng.integers(0, 3), replace=False)
+        ),
+        **solver,
+    }
+    if rng.random() < 0.3:
+        out["tail_time"] = float(rng.uniform(0.0, 0.3))
+    if rng.random() < 0.3:
+        out["monitor"] = [round(0.5 * spans[0], 3), round(0.3 * spans[0], 3)]
+    return out
+
+
 def random_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any]:
     """Draw valid ``gymnasium.make`` keyword arguments of ``env_id`` with short episodes."""
     if env_id in ACTUATOR_IDS:  # the v1 ids and their v2 ids
@@ -284,7 +379,10 @@ def random_env_kwargs(rng: np.random.Generator, env_id: str) -> dict[str, Any]:
 
 
 def random_study(rng: np.random.Generator) -> dict[str, Any]:
-    """Draw a valid study dict (``[study]`` and ``[env]`` tables) of a few small cells."""
+    """Draw a valid study dict (``[study]`` and ``[env]`` tables) of a few small cells.
+
+    Some are meeting studies (``study.meeting``) or traffic studies (``study.traffic``).
+    """
     pool = [0.0, 4e-6, 16e-6, 64e-6, 256e-6, "D", "E"]
     k = int(rng.integers(1, 4))
     levels = [pool[i] for i in sorted(rng.choice(len(pool), size=k, replace=False))]
@@ -306,6 +404,23 @@ def random_study(rng: np.random.Generator) -> dict[str, Any]:
     }
     if rng.random() < 0.4:
         env["approach_length"] = float(rng.uniform(0.0, 10.0))
+    r = rng.random()
+    if r < 0.15:  # two vehicles meeting at midspan of span 1, each alone too (or not)
+        study["meeting"] = {
+            "vehicles": [_traffic_vehicle(rng), _traffic_vehicle(rng)],
+            "points": ["midspan-1"],
+            "speed_ratio": float(rng.uniform(0.5, 2.0)),
+            "alone": bool(rng.random() < 0.5),
+        }
+        del env["vehicle"]
+    elif r < 0.25:  # one traffic case: vehicles one behind the other from before the deck
+        study.pop("speeds")
+        study["traffic"] = [
+            {"vehicle": _traffic_vehicle(rng), "position": -2.0 - 25.0 * k, "speed": v}
+            for k, v in enumerate(rng.uniform(5.0, 20.0, size=rng.integers(1, 3)).tolist())
+        ]
+        del env["vehicle"]
+        env.pop("approach_length", None)
     return {"study": study, "env": env}
 
 

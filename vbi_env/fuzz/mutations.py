@@ -5,6 +5,8 @@ negatives, zeros, huge/tiny numbers, empty and nested containers, NumPy scalars 
 objects, bytes, sets), a same-type number out of pattern (scaled by 10^±(3...12), negated,
 zeroed), a deleted key, an unknown key or a typo at any level, a whole top-level entry
 replaced. Preset names are sometimes expanded first, so that nested keys get mutated too.
+:func:`mutate_traffic` breaks a ``simulate(traffic=...)`` case: mostly one entry, with a fault
+every traffic must refuse (a ``ConfigError`` naming the entry).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from vbi_env import presets
 
-__all__ = ["BAD_VALUES", "MISSING", "mutate"]
+__all__ = ["BAD_VALUES", "MISSING", "mutate", "mutate_traffic"]
 
 MISSING = object()  # marker: delete the key
 
@@ -165,3 +167,112 @@ def mutate(rng: np.random.Generator, kwargs: dict[str, Any]) -> tuple[dict[str, 
     value = wrong[int(rng.integers(len(wrong)))]
     kw[top] = value
     return kw, f"{top} <- {value!r}"
+
+
+#: the required keys of a traffic entry (deleting ``acceleration`` leaves a valid entry)
+_TRAFFIC_REQUIRED = ("vehicle", "position", "speed")
+_TRAFFIC_NUMBERS = ("position", "speed", "acceleration")
+
+
+#: values no traffic entry takes: as its vehicle, as a number (m, m/s, m/s^2)
+_BAD_VEHICLES: tuple[Any, ...] = ("foton-dumpr", 5, [], None, math.nan, {"axles": []}, b"x")
+_BAD_NUMBERS: tuple[Any, ...] = (
+    math.nan,
+    math.inf,
+    -math.inf,
+    np.float64(math.nan),
+    10**400,
+    1j,
+    True,
+    None,
+    "abc",
+    "",
+    [],
+    [1.0, 2.0],
+    {},
+    {"x": 1},
+    np.array([1.0, 2.0]),
+    object(),
+    b"bytes",
+    {1, 2},
+)
+
+
+def _traffic_fault(rng: np.random.Generator, entries: list[Any], i: int) -> str:
+    """Break entry ``i`` of a traffic list in place: a fault every traffic must refuse."""
+    entry = entries[i]
+    if not isinstance(entry, dict) or not entry:  # broken before: break it another way
+        entries[i] = "an entry"
+        return f"traffic[{i}] <- 'an entry'"
+    op = str(
+        rng.choice(
+            ["bad", "out", "delete", "unknown", "typo", "entry", "zero", "gone", "brake", "axles"]
+        )
+    )
+    if op == "bad":  # a wrong type or a non-finite number at a key
+        key = str(rng.choice(list(entry)))
+        bad = _BAD_VEHICLES if key == "vehicle" else _BAD_NUMBERS
+        value = bad[int(rng.integers(len(bad)))]
+        entry[key] = value
+        return f"traffic[{i}].{key} <- {value!r}"
+    if op == "out":  # a number far outside its range
+        key = str(rng.choice(_TRAFFIC_NUMBERS))
+        value = float(rng.choice([-1.0, 1.0])) * 10.0 ** int(rng.integers(5, 12))
+        entry[key] = value
+        return f"traffic[{i}].{key} <- {value!r}"
+    if op == "delete":
+        key = str(rng.choice([k for k in _TRAFFIC_REQUIRED if k in entry]))
+        del entry[key]
+        return f"del traffic[{i}].{key}"
+    if op in ("unknown", "typo"):
+        if op == "unknown":
+            entry["direction"] = -1
+            return f"unknown key 'direction' in traffic[{i}]"
+        key = str(rng.choice(list(entry)))
+        new = _typo(rng, key)
+        while new in entry or new in _TRAFFIC_NUMBERS:  # a swap of equal letters, say
+            new += "_"
+        entry[new] = entry.pop(key)
+        return f"typo key {new!r} in traffic[{i}]"
+    if op == "entry":  # not a table
+        value = [5, "foton-dumper", [1, 2], None, math.nan][int(rng.integers(5))]
+        entries[i] = value
+        return f"traffic[{i}] <- {value!r}"
+    if op == "zero":
+        entry["speed"] = 0.0
+        return f"traffic[{i}].speed <- 0.0"
+    speed = entry.get("speed")  # a number, unless an earlier mutation broke it
+    if isinstance(speed, bool) or not isinstance(speed, int | float) or not abs(speed) < 100:
+        speed = entry["speed"] = 10.0
+    if op == "gone":  # its rear axle already past the end it drives towards
+        entry["position"] = 1e3 if speed > 0 else -1e3
+        return f"traffic[{i}].position <- {entry['position']!r}"
+    if op == "brake":  # stops before the deck
+        entry["position"] = -50.0 if speed > 0 else 1000.0
+        entry["speed"], entry["acceleration"] = speed, -10.0
+        return f"traffic[{i}] brakes to rest before the deck"
+    entries.extend([{"vehicle": "five-axle-semitrailer", "position": -5.0, "speed": 10.0}] * 21)
+    return "traffic: more than 100 axles"
+
+
+def mutate_traffic(rng: np.random.Generator, kwargs: dict[str, Any]) -> tuple[dict[str, Any], str]:
+    """One random mutation of ``simulate(traffic=...)`` keywords (in a deep copy).
+
+    Mostly a fault of one entry (:func:`_traffic_fault`: a bad or far out-of-range value, a
+    required key deleted, an unknown key or a typo, an entry that is not a table, a zero speed,
+    a vehicle that never reaches the deck, more than 100 axles), or a whole traffic list of the
+    wrong kind; else a mutation of the other keywords (:func:`mutate`). Returns the keywords and
+    a description.
+    """
+    kw = copy.deepcopy(kwargs)
+    r = rng.random()
+    if r < 0.1:
+        value = [[], {}, "foton-dumper", 5, [[]]][int(rng.integers(5))]
+        kw["traffic"] = value
+        return kw, f"traffic <- {value!r}"
+    entries = kw.get("traffic")
+    if r < 0.8 and isinstance(entries, list) and entries:
+        return kw, _traffic_fault(rng, entries, int(rng.integers(len(entries))))
+    rest = {k: v for k, v in kw.items() if k != "traffic"}
+    rest, what = mutate(rng, rest)  # the others (the entries' long-run numbers left alone)
+    return {**rest, "traffic": entries}, what

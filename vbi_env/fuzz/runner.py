@@ -5,7 +5,8 @@
 - ``"ok"``: finite results (every array of the :class:`~vbi_env.CrossingResult`, or every
   observation, reward and numeric ``info`` entry of a few env steps);
 - ``"rejected"``: a ``ValueError`` whose message names the field, the value and what is
-  allowed (the package's ``<field> = <value> is not allowed: ...`` wording, or ``unknown key``).
+  allowed (the package's ``<field> = <value> is not allowed: ...`` wording, or ``unknown key``);
+  for a ``"traffic"`` case a :class:`~vbi_env.errors.ConfigError`, nothing else.
 
 An env case takes a few steps with random actions (:func:`random_action`: some NaN, inf, of
 the wrong shape or type, which must raise the package's ``ValueError`` and change nothing; some
@@ -37,6 +38,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from vbi_env.config import ConfigError
 from vbi_env.core import CrossingResult, DtWarning, simulate
 from vbi_env.envs import ACTUATOR_IDS, ENV_DEFINITIONS
 from vbi_env.fuzz.cases import TARGETS, Case, cases
@@ -266,7 +268,7 @@ def run_case(case: Case, n_steps: int = 3, time_limit: float | None = 30.0) -> O
     rng = np.random.default_rng(case.seed)
     use_alarm = time_limit is not None and hasattr(signal, "setitimer")
     started = []
-    if case.target == "simulate" and "progress" not in case.kwargs:
+    if case.target in ("simulate", "traffic") and "progress" not in case.kwargs:
         case = Case(
             case.target,
             {**case.kwargs, "progress": lambda d, n: started.append(d)},
@@ -294,7 +296,7 @@ def _run_case(case: Case, rng: np.random.Generator, n_steps: int) -> Outcome:
             warnings.simplefilter("ignore", DtWarning)
             warnings.simplefilter("ignore", UserWarning)  # gymnasium's passive checker
             warnings.simplefilter("error", RuntimeWarning)
-            if case.target == "simulate":
+            if case.target in ("simulate", "traffic"):
                 res = simulate(**case.kwargs)
                 _check_result(res)
                 return Outcome("ok")
@@ -308,6 +310,8 @@ def _run_case(case: Case, rng: np.random.Generator, n_steps: int) -> Outcome:
         msg = str(err)
         if type(err).__module__.startswith("numpy") or not MESSAGE.search(msg):
             return Outcome("failure", f"unclear ValueError ({type(err).__name__}): {msg[:300]}")
+        if case.target == "traffic" and not isinstance(err, ConfigError):
+            return Outcome("failure", f"not a ConfigError ({type(err).__name__}): {msg[:300]}")
         return Outcome("rejected", msg[:300])
     except CaseTimeout:
         raise
