@@ -27,6 +27,7 @@ from vbi_env.study.store import atomic_write
 __all__ = [
     "PLATOON_COLUMNS",
     "PlatoonStudyResult",
+    "parts_table",
     "platoon_result",
     "stacked_result",
     "write_parts_files",
@@ -53,7 +54,12 @@ class PlatoonStudyResult(StudyResult):
 
     def table(self) -> str:
         """Render each platoon's summary table under its label."""
-        return "\n\n".join(f"== {label}\n{r.table()}" for label, _, r in self.platoons)
+        return parts_table(self.platoons)
+
+
+def parts_table(parts: Sequence[tuple[str, Any, StudyResult]]) -> str:
+    """Render each part's summary table (a platoon's, a meeting case's) under its label."""
+    return "\n\n".join(f"== {label}\n{r.table()}" for label, _, r in parts)
 
 
 def _describe(table: dict[str, Any]) -> tuple[int, str]:

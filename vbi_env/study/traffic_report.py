@@ -20,7 +20,7 @@ from typing import Any
 
 from vbi_env.study.config import StudyConfig
 from vbi_env.study.figures import new_figure, save_figure
-from vbi_env.study.platoon_report import stacked_result, write_parts_files
+from vbi_env.study.platoon_report import parts_table, stacked_result, write_parts_files
 from vbi_env.study.result import StudyResult
 from vbi_env.study.traffic_config import TrafficCase
 
@@ -57,7 +57,7 @@ class TrafficStudyResult(StudyResult):
 
     def table(self) -> str:
         """Render each case's summary table under its label."""
-        return "\n\n".join(f"== {label}\n{r.table()}" for label, _, r in self.cases)
+        return parts_table(self.cases)
 
 
 def traffic_result(
