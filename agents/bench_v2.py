@@ -35,7 +35,7 @@ import numpy as np
 from agents.experts import BrakingExpert, SpeedControlExpert
 from agents.learned_v1 import parse_run_stem
 from agents.oracle import SpeedProfiles, constant_grid
-from agents.plots_v1 import plot_pareto_v1
+from agents.plots_v1 import plot_learning_curves_v2, plot_pareto_v1
 from agents.plugin import load_callable
 from agents.policy_search import load_policy as load_search_policy
 from agents.references import LADDER, Families, OnsetProfiles, best_known, ladder, optimise
@@ -509,6 +509,12 @@ def parser(parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.Argument
     p.add_argument("--episodes-out", type=Path, default=None, help="per-episode CSV")
     p.add_argument("--record", type=Path, default=None, help="JSON record (budget, solutions)")
     p.add_argument("--plot", type=Path, default=None, help="DAF-against-travel-time figure")
+    p.add_argument(
+        "--curves",
+        type=Path,
+        default=None,
+        help="the learning curves of the --models runs (validation return against training)",
+    )
     p.add_argument("--threads", type=int, default=1, help="kernel threads (default 1)")
     return p
 
@@ -564,6 +570,14 @@ def run(args: argparse.Namespace) -> int:
         args.plot.parent.mkdir(parents=True, exist_ok=True)
         shown = [r for r in rows if r["test_seed"] == seeds[0] and r["policy"] != "best-known"]
         plot_pareto_v1(args.plot, shown)
+    if args.curves is not None and args.models is not None:
+        records = [
+            json.loads(p.read_text())
+            for p in sorted(args.models.glob("*_s*.json"))
+            if parse_run_stem(p.stem) is not None
+        ]
+        args.curves.parent.mkdir(parents=True, exist_ok=True)
+        plot_learning_curves_v2(args.curves, records)
     print(markdown_v2(rows))
     log(f"vbi-bench --suite v2: wrote {args.out} in {time.perf_counter() - start:.1f} s")
     return 0

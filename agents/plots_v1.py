@@ -27,7 +27,7 @@ def plot_pareto_v1(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
     tasks = list(dict.fromkeys(r["task"] for r in shown))
     fig, axes = plt.subplots(1, max(1, len(tasks)), figsize=(5.5 * max(1, len(tasks)), 4.2))
     axes = axes if hasattr(axes, "__len__") else [axes]
-    colours = {"full": "tab:blue", "onboard": "tab:orange", "any": "black"}
+    colours = {"full": "tab:blue", "onboard": "tab:orange", "preview": "tab:green", "any": "black"}
     for ax, task in zip(axes, tasks, strict=False):
         for r in (r for r in shown if r["task"] == task):
             ref = r["observation"] == "any"
@@ -126,6 +126,53 @@ def plot_learning_curves_v1(path: str | Path, records: Sequence[Mapping[str, Any
         ax.set_title(task)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_learning_curves_v2(path: str | Path, records: Sequence[Mapping[str, Any]]) -> None:
+    """The v2 learned runs' validation return against training, one panel per (task, kind).
+
+    ``records``: run records of :mod:`agents.policy_search` (``curve`` of ``train_episodes``
+    and ``validation_return``; their best-constant reference ``reference.validation_return``)
+    and of :mod:`agents.training` (``learning_curve`` of ``env_steps`` and ``return_mean``).
+    Each run is one line (x: training episodes of the search, env steps of the RL run; y: mean
+    validation return), the best single constant speed on the same validation episodes dashed
+    where the record holds it. Written to ``path`` (PNG).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        kind = "CMA-ES" if "curve" in r else str(r.get("algo", "rl")).upper()
+        panels.setdefault((r["task"], kind), []).append(r)
+    keys = sorted(panels)
+    fig, axes = plt.subplots(1, max(1, len(keys)), figsize=(4.6 * max(1, len(keys)), 3.8))
+    axes = axes if hasattr(axes, "__len__") else [axes]
+    colours = {"full": "tab:blue", "onboard": "tab:orange", "preview": "tab:green"}
+    for ax, key in zip(axes, keys, strict=False):
+        for r in panels[key]:
+            points = r.get("curve") or r.get("learning_curve") or []
+            y = [p.get("validation_return", p.get("return_mean")) for p in points]
+            ax.plot(
+                [p["wall_s"] for p in points],
+                y,
+                color=colours.get(r["observation"], "grey"),
+                lw=0.9,
+                label=f"{r['observation']} s{r['seed']}",
+            )
+            ref = r.get("reference", {}).get("validation_return")
+            if ref is not None:
+                ax.axhline(ref, color="black", lw=0.8, ls="--")
+        ax.set_xlabel("training episodes" if key[1] == "CMA-ES" else "env steps")
+        ax.set_ylabel("mean validation return")
+        ax.set_title(f"{key[0]}: {key[1]}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
