@@ -19,37 +19,57 @@ ENVS = Path(__file__).resolve().parents[2] / "vbi_env" / "envs"
 ALLOWED: dict[str, set[str]] = {
     # one module per id: the task's hooks and the env classes
     "crossing": {"config", "single", "task", "vector"},
-    "speed_control": {"config", "rewards", "single", "task", "vector"},
-    "braking": {"config", "rewards", "single", "task", "vector"},
-    "speed_control_v1": {"actuator_task", "config_v1", "rewards", "single", "vector"},
-    "braking_v1": {"actuator_task", "config_v1", "rewards", "single", "vector"},
+    # one module per task: its versions side by side (their hooks and env classes)
+    "speed_control": {
+        "actuator_task",
+        "config",
+        "actuator_config",
+        "rewards",
+        "single",
+        "task",
+        "vector",
+    },
+    "braking": {
+        "actuator_task",
+        "config",
+        "actuator_config",
+        "rewards",
+        "single",
+        "task",
+        "vector",
+    },
     # the Gymnasium faces of a task
-    "single": {"actions", "observation", "options", "render", "task"},
-    "vector": {"actions", "observation", "options", "render", "task"},
+    "single": {"actions", "engine", "observation", "options", "render", "task"},
+    "vector": {"actions", "engine", "observation", "options", "render", "task"},
     "sb3": set(),  # goes through gymnasium.make_vec only
     # the batched scheduler and its parts
-    "task": {"actions", "config", "guards", "observation", "rewards", "spec"},
-    "spec": {"actions", "config", "config_v1"},
+    # the v0 drive on the engine
+    "task": {"actions", "config", "engine", "guards", "observation", "rewards", "spec"},
+    # the engine: every id's and version's reset and decision step
+    "engine": {"actions", "guards", "observation", "spec"},
+    "spec": {"actions", "config", "actuator_config"},
     # the v1 control tasks: rigid-body trucks through their actuators
     "actuator_task": {
         "actions",
-        "config_v1",
+        "engine",
+        "actuator_config",
         "guards",
         "observation",
-        "observation_v1",
         "options",
         "payload_simulators",
         "rewards",
-        "rewards_v1",
         "spec",
         "sub_intervals",
         "task",
     },
     "sub_intervals": set(),  # the actuator sub-intervals of a v1 decision, planned first
     "payload_simulators": set(),  # one simulator per payload level
+    # the former module paths, thin re-exports with a DeprecationWarning
     "observation_v1": {"observation"},
-    "rewards_v1": set(),
-    "config_v1": {"config"},
+    "speed_control_v1": {"speed_control"},
+    "braking_v1": {"braking"},
+    "actuator_config": {"config"},
+    "config_v1": {"actuator_config"},
     "actions": set(),
     "observation": set(),
     "rewards": set(),

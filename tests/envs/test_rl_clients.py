@@ -24,7 +24,7 @@ import pytest
 
 import vbi_env  # noqa: F401  (registers the env ids)
 from vbi_env.config import ConfigError
-from vbi_env.envs.config_v1 import ROAD_CLASSES
+from vbi_env.envs.actuator_config import ROAD_CLASSES
 from vbi_env.envs.spec import ACTUATOR_IDS, ENV_DEFINITIONS
 from vbi_env.errors import UnknownKeyError
 

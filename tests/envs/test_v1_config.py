@@ -6,7 +6,7 @@ import gymnasium as gym
 import pytest
 
 import vbi_env  # noqa: F401
-from vbi_env.envs.config_v1 import BrakingV1Config, SpeedControlV1Config
+from vbi_env.envs.actuator_config import BrakingV1Config, SpeedControlV1Config
 from vbi_env.envs.spec import V1_IDS
 from vbi_env.errors import ConfigError
 

@@ -10,7 +10,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 import vbi_env  # noqa: F401  (registers the ids)
-from vbi_env.envs.config_v1 import ROAD_CLASSES
+from vbi_env.envs.actuator_config import ROAD_CLASSES
 from vbi_env.envs.spec import ENV_DEFINITIONS, V0_CONTROL_IDS, V0_IDS, V1_IDS
 from vbi_env.envs.vector import VBIVectorEnv
 

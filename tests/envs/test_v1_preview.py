@@ -1,5 +1,5 @@
 """The ``"preview"`` observation of the actuator control ids (v1 and v2): the road ahead as a
-vehicle-mounted sensor measures it (docs/envs.md, vbi_env.envs.observation_v1)."""
+vehicle-mounted sensor measures it (docs/envs.md, vbi_env.envs.observation)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import vbi_env  # noqa: F401
-from vbi_env.envs.observation_v1 import PREVIEW_SCALE, preview_offsets
+from vbi_env.envs.observation import PREVIEW_SCALE, preview_offsets
 from vbi_env.envs.spec import ACTUATOR_IDS, V1_IDS, V2_IDS
 from vbi_env.errors import ConfigError
 

@@ -18,12 +18,11 @@ scales), :mod:`~vbi_env.envs.actions` (action map and checks), :mod:`~vbi_env.en
 ``gymnasium.Env``), :mod:`~vbi_env.envs.vector` (the native vector env),
 :mod:`~vbi_env.envs.sb3`, :mod:`~vbi_env.envs.render`, and one module per id with its task's
 hooks and env classes (:mod:`~vbi_env.envs.crossing`, :mod:`~vbi_env.envs.speed_control`,
-:mod:`~vbi_env.envs.braking`). The v1 ids: :mod:`~vbi_env.envs.config_v1` (keys),
+:mod:`~vbi_env.envs.braking`). The v1 ids: :mod:`~vbi_env.envs.actuator_config` (keys),
 :mod:`~vbi_env.envs.payload_simulators` (one simulator per payload level of
 :mod:`~vbi_env.config.payload`), :mod:`~vbi_env.envs.actuator_task` (the scheduler through the
-actuator), :mod:`~vbi_env.envs.sub_intervals` (its actuator sub-intervals),
-:mod:`~vbi_env.envs.observation_v1`, :mod:`~vbi_env.envs.rewards_v1`,
-:mod:`~vbi_env.envs.speed_control_v1` and :mod:`~vbi_env.envs.braking_v1`.
+actuator), :mod:`~vbi_env.envs.sub_intervals` (its actuator sub-intervals). Each task's module
+declares its versions side by side (v0, v1, v2), with a "Version history" in its docstring.
 
 What a policy reads, without reaching into an env: :class:`ActionMap` (``env.action_map``),
 :class:`ObservationLayout` (``env.observation_layout``) and :class:`CrossingGeometry`
@@ -33,6 +32,7 @@ What a policy reads, without reaching into an env: :class:`ActionMap` (``env.act
 from __future__ import annotations
 
 from vbi_env.envs.actions import CONTROL_KINDS, ActionMap
+from vbi_env.envs.engine import CrossingGeometry
 from vbi_env.envs.observation import SPEED_SCALE, ObservationLayout
 from vbi_env.envs.spec import (
     ACTUATOR_IDS,
@@ -45,7 +45,6 @@ from vbi_env.envs.spec import (
     env_definition,
     register_envs,
 )
-from vbi_env.envs.task import CrossingGeometry
 from vbi_env.errors import deprecated_aliases
 
 __all__ = [

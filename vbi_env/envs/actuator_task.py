@@ -17,8 +17,9 @@ use (:class:`~vbi_env.envs.task.BatchedTask`'s). What differs from v0:
   and brake lags, rolling resistance), its achieved acceleration, limited so that the speed
   stays within [``min_speed``, ``max_speed``], is held by the simulator over the sub-interval,
   and it drives the body's pitch (the rigid-body vehicle's load transfer, docs/model.md §6).
-- **Reward** (:mod:`vbi_env.envs.rewards_v1`) and **observation**
-  (:mod:`vbi_env.envs.observation_v1`) of their own.
+- **Reward** (the terms of :mod:`vbi_env.envs.rewards`, accumulated over the sub-intervals) and
+  **observation**
+  (:mod:`vbi_env.envs.observation`) of their own.
 """
 
 from __future__ import annotations
@@ -26,32 +27,38 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 
 from vbi_env.config import RoadConfig, config_to_dict
 from vbi_env.config.payload import vehicle_with_payload
-from vbi_env.core import GRAVITY, RoadModel, build_model, plan_crossing
+from vbi_env.core import RoadModel, build_model, plan_crossing
 from vbi_env.core.plan import check_monitors
 from vbi_env.envs.actions import ActionMap
-from vbi_env.envs.config_v1 import ROAD_CLASSES, _ActuatorControlConfig
+from vbi_env.envs.actuator_config import ROAD_CLASSES, _ActuatorControlConfig
+from vbi_env.envs.engine import TaskBase
 from vbi_env.envs.guards import NumericalGuard
-from vbi_env.envs.observation import ObservationLayout, static_reference
-from vbi_env.envs.observation_v1 import (
+from vbi_env.envs.observation import (
+    ObservationLayout,
     full_layout,
     onboard_layout,
     onboard_state,
     preview_offsets,
     road_preview,
+    static_reference,
 )
 from vbi_env.envs.options import OPTION_KEYS, reset_pins
 from vbi_env.envs.payload_simulators import PayloadSimulators
-from vbi_env.envs.rewards import impact_reference, impact_reference_weights
-from vbi_env.envs.rewards_v1 import StepRecord
-from vbi_env.envs.spec import EnvDefinition, env_definition
+from vbi_env.envs.rewards import (
+    StepRecord,
+    comfort_term,
+    daf_term,
+    impact_reference,
+    impact_reference_weights,
+    jerk_term,
+    time_term,
+)
 from vbi_env.envs.sub_intervals import NEVER as _NEVER
 from vbi_env.envs.sub_intervals import actuator_constants, plan_sub_intervals
-from vbi_env.envs.task import StepOutput, TaskBase
 
 __all__ = ["ActuatorControlTask"]
 
@@ -62,7 +69,7 @@ class ActuatorControlTask(TaskBase):
     Parameters
     ----------
     config : _ActuatorControlConfig
-        The validated config of the id (:mod:`vbi_env.envs.config_v1`).
+        The validated config of the id (:mod:`vbi_env.envs.actuator_config`).
     batch : int
         Number of episodes B (>= 1).
     """
@@ -76,12 +83,8 @@ class ActuatorControlTask(TaskBase):
     target_position: float | None = None
 
     def __init__(self, config: _ActuatorControlConfig, batch: int):
-        self.config = c = config
-        self.batch = B = int(batch)
-        if B < 1:
-            raise ValueError(f"num_envs = {batch!r} is not allowed: must be >= 1")
-        #: the id's definition (control kind, entry points)
-        self.definition: EnvDefinition = env_definition(c.env_id)
+        B = self._start(config, batch)
+        c = config
         payload = c.payload_model
         self.payload_levels = np.array(c.payload_levels)
         vehicles = [
@@ -150,7 +153,6 @@ class ActuatorControlTask(TaskBase):
         self.actuator_constants = actuator_constants(self.actuators, self.sub_steps * self.dt)
         self.reference_time = self.travel_distance / c.reference_speed
         self._tau = np.arange(1, self.sub_steps + 1) * self.dt
-        self._no_rows = np.zeros(B, dtype=bool)
         # per-episode state
         self.exit_step = np.full(B, _NEVER, dtype=np.int64)
         self.end_step = np.full(B, _NEVER, dtype=np.int64)
@@ -166,7 +168,6 @@ class ActuatorControlTask(TaskBase):
         #: the road preview's measurement error of the next observation (m)
         self.preview_error = np.zeros((B, self.preview_offsets.size))
         self._rngs: list[np.random.Generator | None] = [None] * B
-        self._was_reset = False
         self.guard = NumericalGuard(self.simulators, self.n_obs)
         self._level_guards = [NumericalGuard(sim, self.n_obs) for sim in self.simulators.sims]
 
@@ -222,11 +223,7 @@ class ActuatorControlTask(TaskBase):
         this order; ``options`` (``road``, ``payload``, ``initial_speed``; a value, or one per
         sub-env) replace the drawn values after the draws.
         """
-        rows = np.arange(self.batch) if index is None else np.atleast_1d(index).astype(np.intp)
-        if len(rngs) != len(rows):
-            raise ValueError(f"{len(rngs)} generators for {len(rows)} episode(s)")
-        if index is not None and not self._was_reset:
-            raise gym.error.ResetNeeded("reset all episodes (without a mask) first")
+        rows = self._episode_rows(rngs, index)
         pins = reset_pins(options, rows, self.config, self.batch, ROAD_CLASSES)
         c = self.config
         lo, hi = c.initial_speeds
@@ -282,23 +279,18 @@ class ActuatorControlTask(TaskBase):
             if sigma_preview != 0.0:
                 self.preview_error[r] = sigma_preview * rng.standard_normal(preview)
 
-    # ------------------------------------------------------------------ step
-    def step(self, values: np.ndarray, frozen: np.ndarray | None = None) -> StepOutput:
-        """Advance every episode by one decision interval (rows ``frozen`` stay put).
+    # ------------------------------------------------------------------ the actuator drive
+    def _drive(self, values, still, frozen):
+        """Drive through the actuator: the requested acceleration, in sub-intervals.
 
-        ``values``: the (B,) action values from :meth:`parse_actions`. The interval runs as
-        ``decision_interval / actuator_interval`` sub-intervals; the last one of an episode is
-        shortened to end when the last axle has left the deck plus ``tail_time``.
+        The decision runs as ``decision_interval / actuator_interval`` sub-intervals, planned
+        first (:func:`~vbi_env.envs.sub_intervals.plan_sub_intervals`), then advanced in one
+        piecewise call per payload level; the last one of an episode is shortened to end when
+        the last axle has left the deck plus ``tail_time``. ``motion`` is the decision's
+        :class:`~vbi_env.envs.rewards.StepRecord` and its start step.
         """
-        if not self._was_reset:
-            raise gym.error.ResetNeeded("call reset() before step()")
-        c = self.config
         sims = self.simulators
-        guard = self.guard
         B = self.batch
-        frozen = self._no_rows if frozen is None else np.asarray(frozen, dtype=bool)
-        doomed = guard.doomed & ~frozen
-        still = frozen | doomed
         request = self.action_map.to_acceleration(values)
         self.requested = np.where(still, self.requested, request)
         k0 = sims.step
@@ -317,26 +309,16 @@ class ActuatorControlTask(TaskBase):
             moved = (m_row > 0) & ~failed
             rec.add(moved, a)
             self.observe_sub_interval(rec, moved, x, x1, v, v1, a, m_row * self.dt)
-        guard.fail_doomed(doomed, failed, errors)
-        moved_rows = np.flatnonzero(~still & ~failed)
-        self._draw_noise(moved_rows)
-        obs = self.observation()
-        guard.fail_overflow(frozen, failed, errors, self.dt)
-        k1 = sims.step
-        active = (k1 > k0) & ~failed
-        terms = self._reward_terms(rec, k0, k1, active)
-        reward = np.zeros(B)
-        for value in terms.values():
-            reward += value
-        terminated = (k1 >= self.end_step) & ~failed & ~frozen
-        truncated = failed.copy()
-        if c.max_episode_time is not None:
-            late = k1 * self.dt >= c.max_episode_time - 1e-9 * self.dt
-            truncated |= late & ~terminated & ~frozen
-        info = self.info()
-        for name, value in terms.items():
-            info[f"reward_{name}"] = value
-        return StepOutput(obs, reward, terminated, truncated, info, failed, errors)
+        return (rec, k0), failed, errors
+
+    def _after_drive(self, still, failed):
+        """Draw the sensor noise of the next observation of the rows that moved."""
+        self._draw_noise(np.flatnonzero(~still & ~failed))
+
+    def _step_terms(self, motion, k1, failed, frozen):
+        """Return the reward terms of the decision's :class:`~vbi_env.envs.rewards.StepRecord`."""
+        rec, k0 = motion
+        return self._reward_terms(rec, k0, k1, (k1 > k0) & ~failed)
 
     def _advance(self, steps, accel, failed, errors, rec: StepRecord) -> None:
         """Advance each row by its sub-intervals' steps (B, n_sub) on its payload level.
@@ -375,19 +357,21 @@ class ActuatorControlTask(TaskBase):
 
     def _reward_terms(self, rec: StepRecord, k0, k1, active) -> dict[str, np.ndarray]:
         c = self.config
-        before_exit = np.minimum(k1, self.exit_step) - np.minimum(k0, self.exit_step)
         im = self.current_im_reference()
         growth = np.where(active, im - self.im_reference, 0.0)
         self.im_reference = np.where(active, im, self.im_reference)
         duration = (k1 - k0) * self.dt
         terms = {
-            "time": -c.time_weight * before_exit * self.dt / self.reference_time,
-            "daf": -c.daf_weight * growth,
-            "comfort": -c.comfort_weight
-            * (duration / self.reference_time)
-            * rec.body_acceleration.mean(axis=1)
-            / GRAVITY,
-            "jerk": -c.jerk_weight * rec.acceleration_change / GRAVITY,
+            "time": time_term(k0, k1, c.time_weight, self.exit_step, self.dt, self.reference_time),
+            "daf": daf_term(growth, c.daf_weight),
+            "comfort": comfort_term(
+                rec.body_acceleration,
+                c.comfort_weight,
+                duration,
+                self.reference_time,
+                rounding="v1",
+            ),
+            "jerk": jerk_term(rec.acceleration_change, c.jerk_weight),
         }
         terms.update(self.task_terms(rec))
         for name, value in terms.items():
@@ -401,7 +385,7 @@ class ActuatorControlTask(TaskBase):
         return run / self.level_reference[self.simulators.level]
 
     def observation(self) -> np.ndarray:
-        """(B, n_obs) float32 observation (:mod:`vbi_env.envs.observation_v1`)."""
+        """(B, n_obs) float32 observation (:mod:`vbi_env.envs.observation`)."""
         sims = self.simulators
         layout = self.observation_layout
         out = np.empty((self.batch, self.n_obs))
@@ -436,10 +420,13 @@ class ActuatorControlTask(TaskBase):
             obs = out.astype(np.float32)
         return self.guard.finite_observation(obs)
 
-    def running_daf(self) -> np.ndarray:
-        """(B, n_mon) running R_D / R_S; 1.0 while the static response is still zero."""
-        daf = self.simulators.gather(lambda s: s.running.daf("deflection"))
-        return np.where(np.isnan(daf), 1.0, daf)
+    def _gather(self, read):
+        """Return ``read(simulator)`` of every row, each from its payload level's simulator."""
+        return self.simulators.gather(read)
+
+    def _simulator_of(self, row):
+        """Return the simulator of episode ``row``'s payload level."""
+        return self.simulators.sims[int(self.simulators.level[row])]
 
     def info(self) -> dict[str, np.ndarray]:
         """Return the ``info`` entries (all numeric) as fresh arrays, leading axis B."""
@@ -471,29 +458,11 @@ class ActuatorControlTask(TaskBase):
         self.extra_info(out)
         return out
 
-    def reset_info(self) -> dict[str, np.ndarray]:
-        """``info`` of a freshly reset episode: the step entries with zero reward terms."""
-        out = self.info()
-        for name in self.reward_names:
-            out[f"reward_{name}"] = np.zeros(self.batch)
-        errors = self.guard.doom_errors()
-        if errors is not None:
-            out["numerical_error"] = errors
-        return out
-
     def render_state(self, row: int) -> dict[str, Any]:
-        """Return what a frame of episode ``row`` shows."""
-        sim = self.simulators.sims[int(self.simulators.level[row])]
-        daf = self.running_daf()[row]
-        return {
-            "modal": sim.modal_coordinates()[row],
-            "position": float(sim.x[row]),
-            "speed": float(sim.speed[row]),
-            "time": float(sim.step[row] * self.dt),
-            "daf": float(daf[0]),
-            "daf_max": float(daf.max()),
-            "note": (
-                f"\nroad {self.road_class[row]}, payload {self.payload[row]:g}, "
-                f"acceleration {self.acceleration[row]:+.2f} m/s^2"
-            ),
-        }
+        """Return what a frame of episode ``row`` shows, with its road, payload and acceleration."""
+        state = super().render_state(row)
+        state["note"] = (
+            f"\nroad {self.road_class[row]}, payload {self.payload[row]:g}, "
+            f"acceleration {self.acceleration[row]:+.2f} m/s^2"
+        )
+        return state

@@ -69,12 +69,12 @@ def reset_pins(
         reset row or a sequence of one per sub-env (``batch`` entries). None: not pinned.
     rows : numpy.ndarray
         The sub-envs being reset.
-    config : vbi_env.envs.config_v1._ActuatorControlConfig
+    config : vbi_env.envs.actuator_config._ActuatorControlConfig
         The env's config (the payload levels and speed bounds).
     batch : int
         Number of sub-envs.
     road_classes : sequence of str
-        The road classes a pin may name (:data:`vbi_env.envs.config_v1.ROAD_CLASSES`).
+        The road classes a pin may name (:data:`vbi_env.envs.actuator_config.ROAD_CLASSES`).
 
     Returns
     -------

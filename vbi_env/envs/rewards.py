@@ -1,19 +1,33 @@
-"""The reward terms shared by the control tasks (docs/model.md §9), all dimensionless.
+"""Every reward term of the control tasks, v0 and v1/v2 (docs/model.md §9), all dimensionless.
 
 With D the distance from the start to the exit (front axle at L + vehicle length, m),
-T_ref = D / ``reference_speed`` (s), dt_s a step's duration (s) and g = 9.81 m/s²:
+T_ref = D / ``reference_speed`` (s), dt_s a decision step's duration (s) and g = 9.81 m/s²
+(``GRAVITY``); each term is 0 on the rows that did not move:
 
-- ``progress`` = w_p x (distance travelled before the exit) / D: sums to w_p over a
+- ``progress`` (v0) = w_p x (distance travelled before the exit) / D: sums to w_p over a
   completed crossing (:func:`progress_term`);
-- ``time`` = -w_t x (time before the exit) / T_ref: crossing quickly pays (:func:`time_term`);
-- ``daf`` = -w_d x (growth of IM_ref over the step), IM_ref = max over the monitored points of
-  max(R_D / R_S_ref - 1, 0) with R_S_ref the static deflection of the complete crossing: sums
-  to -w_d x the final governing impact factor (:func:`impact_reference`, :func:`daf_term`);
-- ``comfort`` = -w_c x (dt_s / T_ref) x mean over axles of the step's largest |body
-  acceleration| / g (:func:`comfort_term`).
+- ``time`` = -w_t x (time before the exit in the step) / T_ref: crossing quickly pays
+  (:func:`time_term`);
+- ``daf`` = -w_d x (growth of IM_ref over the step), IM_ref = max over the counted monitored
+  points of max(R_D / R_S_ref - 1, 0) with R_S_ref the static deflection of the complete
+  crossing (of the episode's payload, v1): sums to -w_d x the final governing impact factor
+  (:func:`impact_reference`, :func:`daf_term`); under the v1 ``"full"`` observation IM_ref is
+  a function of the running-amplification block (Markov);
+- ``comfort`` = -w_c x (dt_s / T_ref) x mean over axles of the step's largest |vertical body
+  acceleration| / g (:func:`comfort_term`);
+- ``jerk`` (v1) = -w_j x Σ |a_k - a_(k-1)| / g over the step's actuator sub-intervals k, a_k
+  the achieved longitudinal acceleration held over sub-interval k (a_0: the previous step's
+  last, in the observation): the total variation of the longitudinal acceleration, so a
+  square wave costs in proportion to its swings (:func:`jerk_term`, :class:`StepRecord`);
+- ``speed_limit`` (SpeedControl) = -w_s x ∫ max(v - v_lim, 0) dt / (v_lim T_ref), exact over
+  each step (v0) or sub-interval (v1), the speed being linear within it
+  (:func:`speed_excess_integral`, :func:`speed_limit_term`);
+- ``target`` (Braking) = -w_target x max(v_t - v_target, 0) / v_target once, in the step in
+  which the front axle passes the target point at speed v_t, exact within the step or
+  sub-interval (:func:`speed_at_position`, :func:`target_excess`, :func:`target_term`).
 
-The tasks add their own: the speed-limit excess (:func:`speed_excess_integral`) and the speed
-where the front axle passes a point (:func:`speed_at_position`).
+The v0 tasks compute their terms from one :class:`Transition` per decision step; the actuator
+tasks (v1, v2) accumulate a :class:`StepRecord` over the sub-intervals of the step.
 """
 
 from __future__ import annotations
@@ -25,14 +39,19 @@ import numpy as np
 from vbi_env.core import GRAVITY
 
 __all__ = [
+    "StepRecord",
     "Transition",
     "comfort_term",
     "daf_term",
     "impact_reference",
     "impact_reference_weights",
+    "jerk_term",
     "progress_term",
     "speed_at_position",
     "speed_excess_integral",
+    "speed_limit_term",
+    "target_excess",
+    "target_term",
     "time_term",
 ]
 
@@ -72,14 +91,20 @@ def progress_term(
 
 
 def time_term(
-    t: Transition, weight: float, exit_step: np.ndarray, dt: float, reference_time: float
+    k0: np.ndarray,
+    k1: np.ndarray,
+    weight: float,
+    exit_step: np.ndarray,
+    dt: float,
+    reference_time: float,
 ) -> np.ndarray:
     """Return ``time``: -weight x time before the exit (s) / T_ref (s), (B,).
 
-    ``exit_step`` (B,) is the integrator step of each row's exit (a large number while
-    unknown), ``dt`` the integrator step (s).
+    ``k0``, ``k1`` (B,) are the integrator steps at the start and the end of the step,
+    ``exit_step`` (B,) the integrator step of each row's exit (a large number while unknown),
+    ``dt`` the integrator step (s) and ``reference_time`` T_ref (s).
     """
-    before_exit = np.minimum(t.k1, exit_step) - np.minimum(t.k0, exit_step)
+    before_exit = np.minimum(k1, exit_step) - np.minimum(k0, exit_step)
     return -weight * before_exit * dt / reference_time
 
 
@@ -110,15 +135,64 @@ def daf_term(growth: np.ndarray, weight: float) -> np.ndarray:
 
 
 def comfort_term(
-    t: Transition, weight: float, duration: np.ndarray, reference_time: float
+    body_acceleration: np.ndarray,
+    weight: float,
+    duration: np.ndarray,
+    reference_time: float,
+    *,
+    rounding: str = "v0",
 ) -> np.ndarray:
     """Return ``comfort``: -weight x (dt_s / T_ref) x mean |body acceleration| / g, (B,).
 
-    The mean is over the axles of the step's largest |body acceleration|; ``duration`` dt_s
-    (B,) and ``reference_time`` in s.
+    Parameters
+    ----------
+    body_acceleration : numpy.ndarray
+        (B, n) the step's largest |vertical body acceleration| above each axle (m/s^2); the
+        mean is over the axles.
+    weight : float
+        w_c (dimensionless).
+    duration : numpy.ndarray
+        (B,) dt_s, the step's duration (s).
+    reference_time : float
+        T_ref (s).
+    rounding : str
+        The order of the products, frozen per version (their trajectories are bit for bit):
+        ``"v0"`` -w (r m / g), ``"v1"`` ((-w r) m) / g, r = dt_s / T_ref, m the mean.
     """
-    comfort = (duration / reference_time) * t.body_acceleration.mean(axis=1) / GRAVITY
-    return -weight * comfort
+    ratio = duration / reference_time
+    mean = body_acceleration.mean(axis=1)
+    if rounding == "v1":
+        return -weight * ratio * mean / GRAVITY
+    return -weight * (ratio * mean / GRAVITY)
+
+
+def jerk_term(acceleration_change: np.ndarray, weight: float) -> np.ndarray:
+    """Return ``jerk``: -weight x Σ |a_k - a_(k-1)| / g over the step's sub-intervals, (B,).
+
+    ``acceleration_change`` (B,) is :attr:`StepRecord.acceleration_change` (m/s^2).
+    """
+    return -weight * acceleration_change / GRAVITY
+
+
+def speed_limit_term(
+    excess: np.ndarray, weight: float, limit: float, reference_time: float
+) -> np.ndarray:
+    """Return ``speed_limit``: -weight x ∫ max(v - v_lim, 0) dt / (v_lim T_ref), (B,).
+
+    ``excess`` (B,) is the integral over the step (m, :func:`speed_excess_integral`),
+    ``limit`` v_lim (m/s) and ``reference_time`` T_ref (s).
+    """
+    return -weight * excess / (limit * reference_time)
+
+
+def target_excess(speed_at_target: np.ndarray, target_speed: float) -> np.ndarray:
+    """Return max(v_t - v_target, 0) / v_target (dimensionless) of speeds v_t (m/s)."""
+    return np.maximum(speed_at_target - target_speed, 0.0) / target_speed
+
+
+def target_term(excess: np.ndarray, weight: float) -> np.ndarray:
+    """Return ``target``: -weight x the relative excess (:func:`target_excess`), (B,)."""
+    return -weight * excess
 
 
 def speed_excess_integral(
@@ -162,3 +236,46 @@ def speed_at_position(
     lo = np.minimum(v0, v1)
     hi = np.maximum(v0, v1)
     return np.clip(np.sqrt(np.maximum(v2, 0.0)), lo, hi)
+
+
+@dataclasses.dataclass
+class StepRecord:
+    """What one decision step of B actuator-driven episodes accumulates over its sub-intervals.
+
+    Attributes
+    ----------
+    body_acceleration : numpy.ndarray
+        (B, n) largest |vertical body acceleration| above each axle so far (m/s^2).
+    acceleration_change : numpy.ndarray
+        (B,) Σ |a_k - a_(k-1)| of the achieved longitudinal acceleration so far (m/s^2).
+    last_acceleration : numpy.ndarray
+        (B,) acceleration held over the latest sub-interval (m/s^2).
+    extra : dict
+        The task's own accumulators, (B,) arrays by name.
+    """
+
+    body_acceleration: np.ndarray
+    acceleration_change: np.ndarray
+    last_acceleration: np.ndarray
+    extra: dict[str, np.ndarray]
+
+    @classmethod
+    def start(cls, batch: int, n_axles: int, acceleration: np.ndarray) -> StepRecord:
+        """Return the record of a step starting from the held ``acceleration`` (m/s^2, (B,))."""
+        return cls(
+            body_acceleration=np.zeros((batch, n_axles)),
+            acceleration_change=np.zeros(batch),
+            last_acceleration=np.array(acceleration, dtype=float, copy=True),
+            extra={},
+        )
+
+    def add(self, moved: np.ndarray, acceleration: np.ndarray) -> None:
+        """Count a sub-interval of the rows ``moved`` ((B,) bool) held at ``acceleration``."""
+        change = np.abs(acceleration - self.last_acceleration)
+        self.acceleration_change += np.where(moved, change, 0.0)
+        self.last_acceleration = np.where(moved, acceleration, self.last_acceleration)
+
+    def accumulate(self, name: str, moved: np.ndarray, value: np.ndarray) -> None:
+        """Add ``value`` (B,) to the task accumulator ``name`` on the rows ``moved``."""
+        total = self.extra.setdefault(name, np.zeros(moved.shape[0]))
+        total += np.where(moved, value, 0.0)

@@ -14,9 +14,10 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
+from vbi_env.envs.engine import PolicyAttributes, TaskBase
 from vbi_env.envs.options import check_options, check_render_mode
 from vbi_env.envs.render import HumanViewer, Renderer
-from vbi_env.envs.task import BatchedTask, PolicyAttributes
+from vbi_env.envs.task import BatchedTask
 
 __all__ = ["VBIEnv", "scalar_info"]
 
@@ -55,7 +56,7 @@ class VBIEnv(PolicyAttributes, gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
-    task_class: ClassVar[type[BatchedTask]] = BatchedTask
+    task_class: ClassVar[type[TaskBase]] = BatchedTask
 
     def __init__(self, render_mode: str | None = None, **config: Any):
         check_render_mode(render_mode, self.metadata["render_modes"])
@@ -102,12 +103,8 @@ class VBIEnv(PolicyAttributes, gym.Env):
             The ``info`` entries of the fresh episode (reward terms 0).
         """
         super().reset(seed=seed)
-        keys = getattr(self.task, "option_keys", ())
-        check_options(options, keys)
-        if keys:
-            self.task.reset([self.np_random], options=options)
-        else:
-            self.task.reset([self.np_random])
+        check_options(options, self.task.option_keys)
+        self.task.reset([self.np_random], options=options)
         self._ended = False
         self._done_warned = False
         obs = self.task.observation()[0]

@@ -34,13 +34,13 @@ import dataclasses
 import gymnasium
 
 from vbi_env.envs.actions import CONTROL_KINDS
-from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
-from vbi_env.envs.config_v1 import (
+from vbi_env.envs.actuator_config import (
     BrakingV1Config,
     BrakingV2Config,
     SpeedControlV1Config,
     SpeedControlV2Config,
 )
+from vbi_env.envs.config import BrakingConfig, CrossingConfig, SpeedControlConfig
 from vbi_env.errors import deprecated_aliases
 
 __all__ = [
@@ -138,28 +138,28 @@ ENV_DEFINITIONS: dict[str, EnvDefinition] = {
         EnvDefinition(
             SpeedControlV1Config,
             "actuator",
-            "vbi_env.envs.speed_control_v1",
+            "vbi_env.envs.speed_control",
             "SpeedControlV1Env",
             "SpeedControlV1VectorEnv",
         ),
         EnvDefinition(
             BrakingV1Config,
             "actuator",
-            "vbi_env.envs.braking_v1",
+            "vbi_env.envs.braking",
             "BrakingV1Env",
             "BrakingV1VectorEnv",
         ),
         EnvDefinition(
             SpeedControlV2Config,
             "actuator",
-            "vbi_env.envs.speed_control_v1",
+            "vbi_env.envs.speed_control",
             "SpeedControlV2Env",
             "SpeedControlV2VectorEnv",
         ),
         EnvDefinition(
             BrakingV2Config,
             "actuator",
-            "vbi_env.envs.braking_v1",
+            "vbi_env.envs.braking",
             "BrakingV2Env",
             "BrakingV2VectorEnv",
         ),

@@ -1,9 +1,10 @@
-"""The batched task scheduler: B episodes of one env id on ONE batched simulator.
+"""The v0 drive on the engine: B episodes of a v0 id on ONE batched simulator.
 
-:class:`BatchedTask` runs B episodes on one :class:`~vbi_env.core.Simulator` of batch B. The
-single envs (:mod:`vbi_env.envs.single`) use it with B = 1 and the native vector envs
-(:mod:`vbi_env.envs.vector`) with B = num_envs, so both run the same code and the same
-physics as :func:`vbi_env.simulate` (docs/model.md §9).
+:class:`BatchedTask` is the engine's (:class:`~vbi_env.envs.engine.TaskBase`) direct drive:
+the action's acceleration command held over the decision, B episodes on one
+:class:`~vbi_env.core.Simulator` of batch B. The single envs (:mod:`vbi_env.envs.single`) use
+it with B = 1 and the native vector envs (:mod:`vbi_env.envs.vector`) with B = num_envs, so
+both run the same code and the same physics as :func:`vbi_env.simulate` (docs/model.md §9).
 
 A task is defaults plus overrides (as Gymnasium's classic-control and highway-env envs): the
 base class is the fixed-speed crossing (``vbi/Crossing-v0``: no control, zero reward), and an
@@ -15,7 +16,8 @@ id's task overrides a few named hooks:
 - :meth:`BatchedTask.reward_terms`: the dimensionless reward components of a step;
 - :meth:`BatchedTask.extra_info` and :meth:`BatchedTask.render_state`.
 
-One :meth:`BatchedTask.step` is: the action map (action -> requested and applied
+One decision step (the engine's :meth:`~vbi_env.envs.engine.TaskBase.step` with this drive) is:
+the action map (action -> requested and applied
 acceleration), the schedule (integrator steps of each row, the last one shortened to end at
 the exit plus ``tail_time``), the guarded advance (:mod:`vbi_env.envs.guards`), the
 observation, the reward terms and the end flags.
@@ -23,19 +25,17 @@ observation, the reward terms and the end flags.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from vbi_env.core import CrossingPlan, RoadModel, Simulator, build_model, plan_crossing
 from vbi_env.core.kinematics import constant_acceleration
 from vbi_env.envs.actions import ActionMap
 from vbi_env.envs.config import CrossingConfig
+from vbi_env.envs.engine import CrossingGeometry, PolicyAttributes, StepOutput, TaskBase
 from vbi_env.envs.guards import NumericalGuard
 from vbi_env.envs.observation import ObservationLayout, observation_layout, static_reference
 from vbi_env.envs.rewards import (
@@ -47,7 +47,6 @@ from vbi_env.envs.rewards import (
     progress_term,
     time_term,
 )
-from vbi_env.envs.spec import EnvDefinition, env_definition
 
 __all__ = [
     "MAX_ADVANCE_STEPS",
@@ -64,140 +63,6 @@ _NEVER = np.iinfo(np.int64).max // 4
 MAX_ADVANCE_STEPS = 2048
 
 
-@dataclasses.dataclass(frozen=True)
-class CrossingGeometry:
-    """Where an episode starts and ends (m, front-axle positions, 0 at the deck entrance).
-
-    Parameters
-    ----------
-    deck_length : float
-        Length L of the deck (m); also the position scale of the observation.
-    vehicle_length : float
-        Distance from the front to the rear axle (m).
-    start_position : float
-        Front-axle position at reset (m): minus the approach length.
-    exit_position : float
-        Front-axle position when the last axle leaves the deck (m): L + vehicle length.
-    target_position : float or None
-        Where the front axle must be at the target speed (m; ``vbi/Braking-v0``), else None.
-    """
-
-    deck_length: float
-    vehicle_length: float
-    start_position: float
-    exit_position: float
-    target_position: float | None = None
-
-
-@dataclasses.dataclass
-class StepOutput:
-    """Batched results of one decision step (leading axis B)."""
-
-    observation: np.ndarray  # (B, n_obs) float32
-    reward: np.ndarray  # (B,) float64
-    terminated: np.ndarray  # (B,) bool
-    truncated: np.ndarray  # (B,) bool
-    info: dict[str, np.ndarray]  # arrays with leading axis B
-    failed: np.ndarray  # (B,) bool: numerical failure (truncated, state frozen)
-    errors: dict[int, str]  # row -> message of the numerical failure
-
-
-class PolicyAttributes:
-    """The attributes a policy reads of an env, forwarded to the task the env steps.
-
-    A base of the single and the vector env: ``action_map``, ``observation_layout``,
-    ``geometry`` and ``decisions_per_episode`` of ``env.task``. Through wrappers:
-    ``env.get_wrapper_attr("action_map")`` (or ``env.unwrapped``); a vector env's sub-envs
-    share them.
-    """
-
-    task: BatchedTask
-
-    @property
-    def action_map(self) -> ActionMap:
-        """Action <-> requested acceleration (m/s^2) and the speed bounds (m/s)."""
-        return self.task.action_map
-
-    @property
-    def observation_layout(self) -> ObservationLayout:
-        """Indices, names and scales of the observation entries (position, speed, ...)."""
-        return self.task.observation_layout
-
-    @property
-    def geometry(self) -> CrossingGeometry:
-        """Where an episode starts and ends (m, front-axle positions)."""
-        return self.task.geometry
-
-    @property
-    def decisions_per_episode(self) -> int | None:
-        """Decision steps of a fixed-speed episode; None under control."""
-        return self.task.decisions_per_episode
-
-
-class TaskBase:
-    """The base of the task schedulers: what a task shows its envs, from its own attributes.
-
-    Geometry, spaces, observation names and scales, doomed rows and action parsing, shared by
-    :class:`BatchedTask` (v0) and :class:`~vbi_env.envs.actuator_task.ActuatorControlTask`
-    (v1), which set ``deck_length``, ``start_position``, ``exit_position`` and
-    ``target_position`` (m), ``action_map``, ``observation_layout``, ``n_obs``, ``guard`` and
-    ``batch``.
-    """
-
-    deck_length: float
-    start_position: float
-    exit_position: float
-    target_position: float | None
-    action_map: ActionMap
-    observation_layout: ObservationLayout
-    n_obs: int
-    batch: int
-    guard: NumericalGuard
-
-    @property
-    def geometry(self) -> CrossingGeometry:
-        """Where the episodes start and end (m)."""
-        return CrossingGeometry(
-            deck_length=float(self.deck_length),
-            vehicle_length=float(self.exit_position - self.deck_length),
-            start_position=float(self.start_position),
-            exit_position=float(self.exit_position),
-            target_position=self.target_position,
-        )
-
-    def single_action_space(self) -> spaces.Space:
-        """Crossing-v0: ``Discrete(1)``; the control tasks: ``Box(-1, 1, (1,))``, float32."""
-        return self.action_map.space()
-
-    def single_observation_space(self) -> spaces.Box:
-        """``Box(-inf, inf, (n_obs,))``, float32."""
-        return spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
-
-    @property
-    def observation_names(self) -> tuple[str, ...]:
-        """Name of each observation entry (monitor positions in m)."""
-        return self.observation_layout.names
-
-    @property
-    def observation_scale(self) -> np.ndarray:
-        """The divisors of the observation entries (SI units of each entry)."""
-        return np.array(self.observation_layout.scale)
-
-    @property
-    def doomed(self) -> np.ndarray:
-        """(B,) bool: rows whose initial state is not finite (they fail at their first step)."""
-        return self.guard.doomed
-
-    # ------------------------------------------------------------------ actions
-    def parse_action(self, action: Any) -> np.ndarray | None:
-        """Validate one action of the single env; returns the (1,) action value or None."""
-        return self.action_map.parse(action, 1, "action")
-
-    def parse_actions(self, actions: Any) -> np.ndarray | None:
-        """Validate a batch of actions of the vector env; (B,) action values or None."""
-        return self.action_map.parse(actions, self.batch, "actions")
-
-
 class BatchedTask(TaskBase):
     """B episodes of one environment on one batched :class:`~vbi_env.core.Simulator`.
 
@@ -210,18 +75,12 @@ class BatchedTask(TaskBase):
     """
 
     config_class: ClassVar[type[CrossingConfig]] = CrossingConfig
-    #: names of the reward components (``info["reward_<name>"]``)
-    reward_names: ClassVar[tuple[str, ...]] = ()
     #: where the front axle must reach the target speed (m); None without a target
     target_position: float | None = None
 
     def __init__(self, config: CrossingConfig, batch: int):
-        self.config = c = config
-        self.batch = B = int(batch)
-        if B < 1:
-            raise ValueError(f"num_envs = {batch!r} is not allowed: must be >= 1")
-        #: the id's definition (control kind, entry points)
-        self.definition: EnvDefinition = env_definition(c.env_id)
+        B = self._start(config, batch)
+        c = config
         self.model = m = build_model(c.bridge, c.vehicle, c.solver, c.monitor)
         self.road_model = RoadModel(c.road)
         self.dt = m.dt
@@ -268,10 +127,8 @@ class BatchedTask(TaskBase):
         self.action_map: ActionMap = ActionMap.of_config(self.definition.control, c)
         # per-episode bookkeeping (dt-step indices)
         self._tau = np.arange(1, self.steps_per_decision + 1) * self.dt  # step times (s)
-        self._no_rows = np.zeros(B, dtype=bool)
         self.exit_step = np.full(B, _NEVER, dtype=np.int64)
         self.end_step = np.full(B, _NEVER, dtype=np.int64)
-        self._was_reset = False
         #: rows that cannot run or failed, and the last finite observation of each row
         self.guard = NumericalGuard(self.sim, self.n_obs)
 
@@ -293,18 +150,14 @@ class BatchedTask(TaskBase):
     def extra_info(self, out: dict[str, np.ndarray]) -> None:
         """Add the id's ``info`` entries to ``out`` (fresh arrays, leading axis B)."""
 
-    def render_state(self, row: int) -> dict[str, Any]:
-        """Return what a frame of episode ``row`` shows."""
-        sim = self.sim
-        daf = self.running_daf()[row]
-        return {
-            "modal": sim.modal_coordinates()[row],
-            "position": float(sim.x[row]),
-            "speed": float(sim.speed[row]),
-            "time": float(sim.step[row] * self.dt),
-            "daf": float(daf[0]),
-            "daf_max": float(daf.max()),
-        }
+    # ------------------------------------------------------------------ the one simulator
+    def _gather(self, read):
+        """Return ``read(simulator)``: every row runs on the one simulator."""
+        return read(self.sim)
+
+    def _simulator_of(self, row):
+        """Return the one simulator."""
+        return self.sim
 
     # ------------------------------------------------------------------ spaces and names
     @property
@@ -331,17 +184,16 @@ class BatchedTask(TaskBase):
         return cmd, self.action_map.limit_to_speeds(cmd, speed, span)
 
     # ------------------------------------------------------------------ episode
-    def reset(self, rngs: Sequence[np.random.Generator], index=None) -> None:
+    def reset(
+        self, rngs: Sequence[np.random.Generator], index=None, options: dict | None = None
+    ) -> None:
         """Start new episodes for rows ``index`` (all when None), one generator per row.
 
         Each episode draws its road profile first (so a seed s gives the road of
-        ``vbi_env.simulate(..., seeds=[s])``), then its initial speed.
+        ``vbi_env.simulate(..., seeds=[s])``), then its initial speed. ``options``: none are
+        taken (:attr:`option_keys` is empty; the envs refuse any key before this call).
         """
-        rows = np.arange(self.batch) if index is None else np.atleast_1d(index).astype(np.intp)
-        if len(rngs) != len(rows):
-            raise ValueError(f"{len(rngs)} generators for {len(rows)} episode(s)")
-        if index is not None and not self._was_reset:
-            raise gym.error.ResetNeeded("reset all episodes (without a mask) first")
+        rows = self._episode_rows(rngs, index)
         profiles, speeds = [], []
         for rng in rngs:
             profiles.append(self.road_model.sample(rng))
@@ -359,51 +211,32 @@ class BatchedTask(TaskBase):
             self.exit_step[rows] = self.crossing_steps - self.tail_steps
         self.reset_rows(rows)
 
-    def step(self, values: np.ndarray | None, frozen: np.ndarray | None = None) -> StepOutput:
-        """Advance every episode by one decision interval (rows ``frozen`` stay put).
+    # ------------------------------------------------------------------ the direct drive
+    def _drive(self, values, still, frozen):
+        """Drive directly (v0): the action's acceleration, held over the decision (no actuator).
 
-        ``values``: the (B,) action values from :meth:`parse_actions` (None for no control).
-        The last step of an episode is shortened so that it ends exactly when the last axle
-        leaves the deck plus ``tail_time``.
+        The command (:meth:`command`: requested and applied acceleration), the schedule (the
+        integrator steps of each row, the last decision shortened at the exit plus
+        ``tail_time``) and the guarded advance; ``motion`` is the decision's start and what
+        was applied.
         """
-        if not self._was_reset:
-            raise gym.error.ResetNeeded("call reset() before step()")
         sim = self.sim
-        guard = self.guard
-        frozen = self._no_rows if frozen is None else np.asarray(frozen, dtype=bool)
-        doomed = guard.doomed & ~frozen  # cannot run: they stay put and fail at once
-        still = frozen | doomed
         x0, v0, k0 = sim.x.copy(), sim.speed.copy(), sim.step.copy()
         cmd, accel = self.command(values, v0)
         if accel is not None and still.any():
             accel = np.where(still, 0.0, accel)
         m_row = self._schedule(x0, v0, k0, accel, still)
         body_acc, failed, errors = self._advance(m_row, accel)
-        guard.fail_doomed(doomed, failed, errors)
-        obs = self.observation()
-        guard.fail_overflow(frozen, failed, errors, self.dt)
+        return (x0, v0, k0, cmd, accel, m_row, body_acc), failed, errors
+
+    def _step_terms(self, motion, k1, failed, frozen):
+        """Return the id's :meth:`reward_terms` of the decision's :class:`Transition`."""
+        x0, v0, k0, cmd, accel, m_row, body_acc = motion
+        sim = self.sim
         active = (m_row > 0) & ~failed
-        k1 = sim.step
-        terms = self.reward_terms(
+        return self.reward_terms(
             Transition(x0, sim.x, v0, sim.speed, k0, k1, cmd, accel, body_acc, active, frozen)
         )
-        reward = np.zeros(self.batch)
-        for value in terms.values():
-            reward += value
-        terminated, truncated = self._end_flags(k1, failed, frozen)
-        info = self.info()
-        for name, value in terms.items():
-            info[f"reward_{name}"] = value
-        return StepOutput(obs, reward, terminated, truncated, info, failed, errors)
-
-    def _end_flags(self, k1, failed, frozen) -> tuple[np.ndarray, np.ndarray]:
-        """(terminated, truncated): at the end step; on a failure or at ``max_episode_time``."""
-        terminated = (k1 >= self.end_step) & ~failed & ~frozen
-        truncated = failed.copy()
-        if self.config.max_episode_time is not None:
-            late = k1 * self.dt >= self.config.max_episode_time - 1e-9 * self.dt
-            truncated |= late & ~terminated & ~frozen
-        return terminated, truncated
 
     def _schedule(self, x0, v0, k0, accel, frozen) -> np.ndarray:
         """Integrator steps (B,) of this decision: a full interval, or the rest of the episode."""
@@ -485,11 +318,6 @@ class BatchedTask(TaskBase):
             obs = out.astype(np.float32)
         return self.guard.finite_observation(obs)
 
-    def running_daf(self) -> np.ndarray:
-        """(B, n_mon) running R_D / R_S; 1.0 while the static response is still zero."""
-        daf = self.sim.running.daf("deflection")
-        return np.where(np.isnan(daf), 1.0, daf)
-
     def info(self) -> dict[str, np.ndarray]:
         """Return the ``info`` entries (docs/model.md §9) as fresh arrays, leading axis B."""
         sim = self.sim
@@ -509,16 +337,6 @@ class BatchedTask(TaskBase):
             "min_contact_force": run.min_contact_force.copy(),
         }
         self.extra_info(out)
-        return out
-
-    def reset_info(self) -> dict[str, np.ndarray]:
-        """``info`` of a freshly reset episode: the step entries with zero reward terms."""
-        out = self.info()
-        for name in self.reward_names:
-            out[f"reward_{name}"] = np.zeros(self.batch)
-        errors = self.guard.doom_errors()
-        if errors is not None:
-            out["numerical_error"] = errors
         return out
 
 
@@ -575,9 +393,13 @@ class ControlTask(BatchedTask):
             "progress": progress_term(
                 t, c.progress_weight, self.exit_position, self.travel_distance
             ),
-            "time": time_term(t, c.time_weight, self.exit_step, self.dt, self.reference_time),
+            "time": time_term(
+                t.k0, t.k1, c.time_weight, self.exit_step, self.dt, self.reference_time
+            ),
             "daf": daf_term(growth, c.daf_weight),
-            "comfort": comfort_term(t, c.comfort_weight, duration, self.reference_time),
+            "comfort": comfort_term(
+                t.body_acceleration, c.comfort_weight, duration, self.reference_time
+            ),
         }
         terms.update(self.task_terms(t, duration))
         if not t.active.all():

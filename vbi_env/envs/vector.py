@@ -25,9 +25,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from vbi_env.envs.engine import PolicyAttributes, StepOutput, TaskBase
 from vbi_env.envs.options import check_options, check_render_mode
 from vbi_env.envs.render import Renderer
-from vbi_env.envs.task import BatchedTask, PolicyAttributes, StepOutput
+from vbi_env.envs.task import BatchedTask
 from vbi_env.errors import fail
 
 __all__ = ["VBIVectorEnv"]
@@ -81,7 +82,7 @@ class VBIVectorEnv(PolicyAttributes, VectorEnv):
         "render_fps": 10,
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
-    task_class: ClassVar[type[BatchedTask]] = BatchedTask
+    task_class: ClassVar[type[TaskBase]] = BatchedTask
 
     def __init__(
         self,
@@ -296,8 +297,7 @@ class VBIVectorEnv(PolicyAttributes, VectorEnv):
         value for every reset sub-env, or a sequence of one per sub-env.
         """
         mask = None
-        keys = getattr(self.task, "option_keys", ())
-        check_options(options, ("reset_mask", *keys))
+        check_options(options, ("reset_mask", *self.task.option_keys))
         if options is not None and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
@@ -308,11 +308,8 @@ class VBIVectorEnv(PolicyAttributes, VectorEnv):
         rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
         self._seed_rows(seed, rows)
         rngs = [self._rngs[i] for i in rows]
-        if keys:
-            pins = {k: v for k, v in (options or {}).items() if k != "reset_mask"}
-            self.task.reset(rngs, index=None if mask is None else rows, options=pins)
-        else:
-            self.task.reset(rngs, index=None if mask is None else rows)
+        pins = {k: v for k, v in (options or {}).items() if k != "reset_mask"}
+        self.task.reset(rngs, index=None if mask is None else rows, options=pins)
         self._autoreset[rows] = False
         self._episode_steps[rows] = 0
         info = self.task.reset_info()
