@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from vbi_env.envs import ACTUATOR_IDS, ENV_DEFINITIONS
-from vbi_env.envs.config_v1 import (
+from vbi_env.envs.actuator_config import (
     OBSERVATION_MODES,
     ROAD_CLASSES,
     SPEED_FLOORS,

@@ -1,7 +1,7 @@
 """Reset options, valid and invalid: the v1 ids' pins and what every other id must refuse.
 
 The v1 ids pin an episode's ``road`` (a class of
-:data:`~vbi_env.envs.config_v1.ROAD_CLASSES`), ``payload`` (one of the env's
+:data:`~vbi_env.envs.actuator_config.ROAD_CLASSES`), ``payload`` (one of the env's
 ``payload_levels``) and ``initial_speed`` (m/s, in [``min_speed``, ``max_speed``]) through
 ``reset(options=...)``, each as one value or as one per sub-env (a list, a tuple or an array;
 a ``None`` entry leaves that row's draw); the v0 ids take no such option. :func:`random_options`
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from vbi_env.envs.config_v1 import ROAD_CLASSES
+from vbi_env.envs.actuator_config import ROAD_CLASSES
 from vbi_env.envs.options import OPTION_KEYS
 
 __all__ = [
@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 #: the ``info`` entry each pin of :data:`~vbi_env.envs.options.OPTION_KEYS` shows in after a
-#: reset (the road class as its index in :data:`~vbi_env.envs.config_v1.ROAD_CLASSES`)
+#: reset (the road class as its index in :data:`~vbi_env.envs.actuator_config.ROAD_CLASSES`)
 SHOWN_IN: dict[str, str] = {
     "road": "road_class_index",
     "payload": "payload",
