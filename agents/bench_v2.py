@@ -66,6 +66,7 @@ __all__ = [
     "learned_runs",
     "markdown_v2",
     "parser",
+    "ranking_agreement",
     "references_v2",
     "replay",
     "run",
@@ -431,6 +432,42 @@ def run_suite_v2(
     return rows, episodes, record
 
 
+def ranking_agreement(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Do two test sets rank the rows alike? Per task, every pair of rows (policy, observation)
+    scored on both test seeds whose mean-score CIs are disjoint on *both* sets: ``agree`` is
+    True where both sets order the pair the same way (the "all road classes" rows)."""
+    shown = [r for r in rows if r["road"] == "all" and r["policy"] != "best-known"]
+    seeds = list(dict.fromkeys(r["test_seed"] for r in shown))
+    out: list[dict[str, Any]] = []
+    if len(seeds) < 2:
+        return out
+    a_seed, b_seed = seeds[:2]
+    for task in dict.fromkeys(r["task"] for r in shown):
+        by = {
+            s: {
+                (r["policy"], r["observation"]): r
+                for r in shown
+                if r["task"] == task and r["test_seed"] == s
+            }
+            for s in (a_seed, b_seed)
+        }
+        keys = sorted(set(by[a_seed]) & set(by[b_seed]))
+        for i, k1 in enumerate(keys):
+            for k2 in keys[i + 1 :]:
+                sides = []
+                for s in (a_seed, b_seed):
+                    r1, r2 = by[s][k1], by[s][k2]
+                    if r1["score_mean_lo"] > r2["score_mean_hi"]:
+                        sides.append(1)
+                    elif r2["score_mean_lo"] > r1["score_mean_hi"]:
+                        sides.append(-1)
+                    else:
+                        sides.append(0)
+                if 0 not in sides:
+                    out.append({"task": task, "pair": (k1, k2), "agree": sides[0] == sides[1]})
+    return out
+
+
 def _ci(r: Mapping[str, Any], key: str) -> str:
     return f"{r[f'score_{key}']:.3f} [{r[f'score_{key}_lo']:.3f}, {r[f'score_{key}_hi']:.3f}]"
 
@@ -458,6 +495,13 @@ def markdown_v2(rows: Sequence[Mapping[str, Any]]) -> str:
                 f"{r['beats_optimiser']} |"
             )
         out.append("\n".join(lines))
+    pairs = ranking_agreement(rows)
+    if pairs:
+        agree = sum(p["agree"] for p in pairs)
+        out.append(
+            f"Ranking on both test sets: of the {len(pairs)} pairs of rows whose mean-score CIs "
+            f"are disjoint on both sets, {agree} are ordered alike."
+        )
     return "\n\n".join(out)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.bench_v2 import episodes_v2, references_v2, replay, run_suite_v2
+from agents.bench_v2 import episodes_v2, ranking_agreement, references_v2, replay, run_suite_v2
 from agents.evaluate import main
 from agents.references import OnsetProfiles, best_known, ladder, optimise
 from agents.rollout_v1 import policy_controller, run_batch
@@ -175,3 +175,28 @@ def test_the_optimisers_solutions_replay_and_a_replay_elsewhere_is_bounded() -> 
     other = replay(tid, refs[11], refs[12])  # memorised solutions on unseen episodes
     assert np.all(np.isfinite(other["return"]))
     assert set(refs[11]["optimiser"]["family"]) <= {"hindsight", "hold", "knots", "onset"}
+
+
+def test_ranking_agreement_compares_only_pairs_separated_on_both_sets() -> None:
+    def row(s, policy, lo, hi):
+        return {
+            "task": "t",
+            "road": "all",
+            "test_seed": s,
+            "policy": policy,
+            "observation": "full",
+            "score_mean_lo": lo,
+            "score_mean_hi": hi,
+        }
+
+    rows = [
+        row(1, "a", 0.5, 0.6),
+        row(1, "b", 0.0, 0.1),
+        row(1, "c", 0.05, 0.55),
+        row(2, "a", 0.0, 0.1),
+        row(2, "b", 0.5, 0.6),
+        row(2, "c", 0.2, 0.3),
+    ]
+    pairs = ranking_agreement(rows)
+    assert [(p["pair"][0][0], p["pair"][1][0], p["agree"]) for p in pairs] == [("a", "b", False)]
+    assert ranking_agreement([r for r in rows if r["test_seed"] == 1]) == []
