@@ -139,13 +139,22 @@ def _expert(task: str, observation: str) -> Any:
 BUILTIN_V2: dict[str, PolicyFactory] = {"hold": _hold, "expert": _expert}
 
 
+def _finished(record: Mapping[str, Any]) -> bool:
+    """Whether a run's record says it reached its budget (RL: ``complete``; the search: its
+    generations)."""
+    if "curve" in record:
+        return len(record["curve"]) > int(record.get("settings", {}).get("generations", 0))
+    return bool(record.get("complete"))
+
+
 def learned_runs(model_dir: str | Path) -> dict[str, PolicyFactory]:
     """The learned rows of a model directory: one factory per algorithm, its runs the seeds.
 
     Files: ``cmaes_<task>_<observation>_s<seed>.json`` (:mod:`agents.policy_search`) and
     ``<algo>_<task>_<observation>_s<seed>.zip`` with its record (:mod:`agents.training`, the
-    set-point runs). A factory gives, for a (task, observation), the list of that algorithm's
-    runs there (sorted by seed), or None where it has none.
+    set-point runs); only finished runs (their budget reached). A factory gives, for a (task,
+    observation), the list of that algorithm's runs there (sorted by seed), or None where it
+    has none.
     """
     d = Path(model_dir)
     if not d.is_dir():
@@ -155,6 +164,8 @@ def learned_runs(model_dir: str | Path) -> dict[str, PolicyFactory]:
         name = parse_run_stem(path.stem)
         if name is None or (name.algo != "cmaes" and not path.with_suffix(".zip").exists()):
             continue
+        if not _finished(json.loads(path.read_text(encoding="utf-8"))):
+            continue  # a run still training (or stopped early): not a result yet
         runs = found.setdefault(name.algo, {}).setdefault((name.task, name.observation), [])
         runs.append((name.seed, path))
 
