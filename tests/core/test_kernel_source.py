@@ -2,7 +2,7 @@
 
 ``kernels._lanes`` and the passes it calls are numba functions; their Python source is what
 ``NUMBA_DISABLE_JIT=1`` runs and what a coverage tracer can see. Here every compiled
-function of :mod:`vbi_env.core.kernels` is rebuilt from its own code object as a plain
+function of :mod:`vbi_env.core.kernel_numerics` is rebuilt from its own code object as a plain
 Python function (exactly the function ``NUMBA_DISABLE_JIT=1`` leaves in place of the
 dispatcher), and the simulator's calls of ``_lanes`` go to it: the crossings then run
 through the source line by line (covered), and their results are compared with the
@@ -13,7 +13,7 @@ every pass of the kernel: one-lane and 32-lane blocks, independent, degenerate a
 vehicles, smooth and rough roads and axles beyond the road table, interaction and the static
 correction on and off, moments on and off, engine forces, constant speed and braking to a
 stop, both directions, leaving the deck, and a call shared by two threads. With
-tests/core/test_kernel.py (the drivers) they cover 99.4 % of ``kernels.py``'s lines; not
+tests/core/test_kernel.py (the drivers) they cover 99.4 % of the kernel modules' lines; not
 taken: the clamp of a road cell at the table's last node (one exact position), the reverse
 direction's guard for a path position past the deck whose mirror rounds onto it (float
 subtraction never gives it), the pool's reset in a forked child, ``split`` of an empty
@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 from vbi_env import presets
-from vbi_env.core import build_road, kernels
+from vbi_env.core import build_road, kernel_numerics, kernels
 from vbi_env.core.plan import build_model
 from vbi_env.core.simulator import Simulator
 
@@ -40,11 +40,11 @@ COMPILED = hasattr(kernels._lanes, "py_func")
 
 
 def interpreted_source() -> dict:
-    """The names of :mod:`kernels` with each compiled function as plain Python of its source."""
-    names = dict(vars(kernels))
-    for name, obj in vars(kernels).items():
+    """The names of :mod:`kernel_numerics`, each compiled function as plain Python of its source."""
+    names = dict(vars(kernel_numerics))
+    for name, obj in vars(kernel_numerics).items():
         fn = getattr(obj, "py_func", None)
-        if fn is not None and fn.__module__ == kernels.__name__:
+        if fn is not None and fn.__module__ == kernel_numerics.__name__:
             names[name] = types.FunctionType(fn.__code__, names, fn.__name__, fn.__defaults__)
     return names
 
