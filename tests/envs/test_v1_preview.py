@@ -57,7 +57,8 @@ def test_the_preview_layout_is_onboard_plus_the_road_ahead():
 @pytest.mark.parametrize("env_id", ACTUATOR_IDS)
 def test_single_env_preview_is_the_simulators_road_ahead(env_id):
     """Noise-free: each entry is r(x + d_j) - r(x) of the road table, to float32 rounding,
-    over whole episodes (the approach, the deck, and beyond the road table's end)."""
+    over whole episodes (the approach, the deck, and the last metres before the exit, where
+    the preview looks past the truck's path: the road tables reach that far)."""
     env = gym.make(env_id, observation="preview", preview_noise=0.0, **FAST_V1)
     task = env.unwrapped.task
     layout = env.unwrapped.observation_layout
@@ -76,11 +77,12 @@ def test_single_env_preview_is_the_simulators_road_ahead(env_id):
             x = float(task.simulators.x[0])
             truth = (exact.elevation(x + offsets) - exact.elevation(x)) / PREVIEW_SCALE
             np.testing.assert_allclose(got, truth, atol=2e-5)  # the table's 1e-7 of roughness
-            beyond += int(x + offsets[-1] > task.simulators.sims[0].roads.x_end)
+            beyond += int(x + offsets[-1] > task.exit_position)
             obs, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
             done = term or trunc
         assert np.abs(obs[block]).max() > 0.1  # a class-D road: entries of order one
-    assert beyond > 0  # some observations looked past the road table's end
+    assert beyond > 0  # some observations looked past the end of the truck's path
+    assert task.simulators.sims[0].roads.x_end >= task.plan.x_max + offsets[-1]
 
 
 def test_vector_env_preview_is_each_rows_road_ahead():

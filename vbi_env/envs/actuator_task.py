@@ -121,9 +121,13 @@ class ActuatorControlTask(TaskBase):
         self.travel_distance = self.plan.travel_distance
         self.crossing_steps = None
         self.check_model(m)
+        # a preview reads the road up to preview_distance ahead of the front axle: the road
+        # tables reach that far (beyond a table each point is an exact harmonic sum, ~50x
+        # slower), the other modes keep the tables they had
         #: one simulator per payload level; episode i on its level's
+        ahead = c.preview_distance if c.observation == "preview" else 0.0
         self.simulators = PayloadSimulators(
-            self.models, roughest, B, x_min=self.plan.x_min, x_max=self.plan.x_max
+            self.models, roughest, B, x_min=self.plan.x_min, x_max=self.plan.x_max + ahead
         )
         #: R_S,ref of the complete crossing per payload level and monitor (m): the levels
         #: share the axles, the bridge and the monitors, and differ in their static loads

@@ -73,10 +73,10 @@ front axle (j = 1 ... n; by default 16 points every 0.5 m up to 8 m), each relat
 elevation under the front axle, r(x + d_j) - r(x), as a sensor fixed to the vehicle measures
 height, plus a Gaussian error of std ``preview_noise`` (m, default 1 mm) drawn from the
 episode's generator once per reset and step (after the ``sensor_noise`` draws), all divided
-by :data:`PREVIEW_SCALE` (m). r is the road the simulator runs on (its road table, the exact
-harmonic sum beyond the table's end, so the profile continues past the road's end as its
-own harmonics do). *Why these defaults:* 8 m is what the truck covers in 0.5-0.7 s at
-12-16 m/s, the brake lag (0.45 s) plus a decision or two, so that an action can still change
+by :data:`PREVIEW_SCALE` (m). r is the road the simulator runs on (its road table, which in this
+mode reaches ``preview_distance`` beyond the truck's path, so the profile continues past the
+exit as its own harmonics do; beyond a table the exact harmonic sum, ~50x slower).
+*Why these defaults:* 8 m is what the truck covers in 0.5-0.7 s at 12-16 m/s, the brake lag (0.45 s) plus a decision or two, so that an action can still change
 the speed at which the axles meet the road seen; 0.5 m resolves wavelengths down to 1 m,
 which excite the body (2-5 Hz) and the axles (about 10 Hz) at the tasks' speeds; 1 mm is of
 the order of the error of vehicle-mounted road-preview sensors, and below the class-A
