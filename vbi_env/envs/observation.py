@@ -76,11 +76,11 @@ episode's generator once per reset and step (after the ``sensor_noise`` draws), 
 by :data:`PREVIEW_SCALE` (m). r is the road the simulator runs on (its road table, which in this
 mode reaches ``preview_distance`` beyond the truck's path, so the profile continues past the
 exit as its own harmonics do; beyond a table the exact harmonic sum, ~50x slower).
-*Why these defaults:* 8 m is what the truck covers in 0.5-0.7 s at 12-16 m/s, the brake lag (0.45 s) plus a decision or two, so that an action can still change
-the speed at which the axles meet the road seen; 0.5 m resolves wavelengths down to 1 m,
-which excite the body (2-5 Hz) and the axles (about 10 Hz) at the tasks' speeds; 1 mm is of
-the order of the error of vehicle-mounted road-preview sensors, and below the class-A
-relative elevation 0.5 m ahead (1.2 mm RMS).
+*Why these defaults:* 8 m is what the truck covers in 0.5-0.7 s at 12-16 m/s, the brake lag
+(0.45 s) plus a decision or two, so that an action can still change the speed at which the axles
+meet the road seen; 0.5 m resolves wavelengths down to 1 m, which excite the body (2-5 Hz) and
+the axles (about 10 Hz) at the tasks' speeds; 1 mm is of the order of the error of vehicle-
+mounted road-preview sensors, and below the class-A relative elevation 0.5 m ahead (1.2 mm RMS).
 
 The scales were chosen from rollouts of the default configs (tests/envs/test_v1_observation.py
 pins every block's RMS between 0.05 and 3 over seeded rollouts of both tasks).
