@@ -368,22 +368,12 @@ def _first_order_rhs(
     ds = np.empty_like(s)
     ds[:, :K] = qd
     ds[:, K : 2 * K] = -(model.omega**2) * q - 2 * model.zeta * model.omega * qd + fb
-    fv = np.zeros((s.shape[0], nv))
-    body = veh.body_dof
-    if model.rigid:  # pitch moments of the acceleration (docs/model.md §6)
-        if a is not None:
-            fv += veh.pitch_moment(np.broadcast_to(a, (s.shape[0],)))
-    else:
-        if veh.has_engine:
-            fv[:, body] += veh.engine_forces(t)
-        if a is not None:
-            fv[:, body] += veh.load_transfer(a)
+    # known forces (engine, load transfer or pitch moments) and the tyre forces, through the
+    # vehicle's mass (vbi_env.core.vehicle_model)
+    fv = model.known_vehicle_forces(t, a, (s.shape[0],))
     np.subtract.at(fv, (slice(None), cd), T)
     dzv = s[:, 2 * K :] @ model.vehicle_A.T
-    if model.rigid:
-        dzv[:, nv:] += fv @ model.vehicle_mass_inverse.T
-    else:
-        dzv[:, nv:] += fv / veh.dof_mass
+    dzv[:, nv:] += veh.maps.accelerations(fv)
     ds[:, 2 * K :] = dzv
     return ds, T
 

@@ -27,7 +27,7 @@ def _vehicle_blocks(model) -> tuple | None:
     """
     v = model.vehicle
     nv, n = model.nv, model.n_axles
-    body, cd = v.body_dof, v.contact_dof
+    body, cd = v.axle_dofs[:, 0], v.axle_dofs[:, 1]
     Phi, Gam, Gv = model.vehicle_phi, model.vehicle_gamma, model.G_vehicle
     idx = np.full((n, 4), -1, dtype=np.int64)  # vehicle-state index of each slot
     for i in range(n):
@@ -74,18 +74,18 @@ def _vehicle_blocks(model) -> tuple | None:
 
 
 def _dense_vehicle(model) -> tuple:
-    """Return the dense vehicle maps of a rigid-body vehicle.
+    """Return the dense vehicle maps of a vehicle whose bodies couple its axles.
 
     Over 2 nv slots (the vehicle states, in order): Phi_v (S x S), the response to the known-force
     channels (S x n) and to the tyre forces (S x n), each axle's contact DOF, and the body
     accelerations above the axles from the slots (n x S), the tyre forces (n x n) and the channels
-    (n x n). Channel 0 carries the longitudinal acceleration (its generalised forces: the pitch
-    moments); the others are zero.
+    (n x n). Channel 0 carries the longitudinal acceleration (its generalised forces, the
+    vehicle's ``acceleration_forces``: a rigid body's pitch moments); the others are zero.
     """
     v = model.vehicle
     K, nv, n, nm = model.n_modes, model.nv, model.n_axles, model.n_monitor
     channels = np.zeros((nv, n))
-    channels[:, 0] = v.pitch_moment(1.0)
+    channels[:, 0] = v.acceleration_forces()
     gam = model.vehicle_gamma @ channels  # (S, n)
     body = slice(2 * nm, 2 * nm + n)
     by = model.output_state[2 * K :, body].T  # (n, S)
@@ -116,17 +116,23 @@ def model_arrays(model, moments: bool = True) -> tuple | None:
 
     None when the kernel does not cover the model (the simulator then takes the numpy
     path): a traffic of several vehicles with their own kinematics (:mod:`vbi_env.core.traffic`)
-    is one. Small per-axle constants are tuples: their length (the axle count) is a
-    compile-time constant of the kernel, and their values stay in registers. ``moments=False``: the
-    monitored outputs are the deflections only (n_mon instead of 2 n_mon), a smaller kernel
-    for callers that never read the bending moments (the envs).
+    is one, and so is a vehicle of coupled DOFs with an engine excitation (the dense maps
+    carry one known-force channel, the acceleration's). The vehicle's form follows its
+    structure: per-axle blocks where each axle's DOFs form a block of their own
+    (``axle_dofs``: the independent axles), else the dense maps (rigid bodies). Small
+    per-axle constants are tuples: their length (the axle count) is a compile-time constant
+    of the kernel, and their values stay in registers. ``moments=False``: the monitored
+    outputs are the deflections only (n_mon instead of 2 n_mon), a smaller kernel for callers
+    that never read the bending moments (the envs).
     """
     v = model.vehicle
     n = model.n_axles
     if getattr(v, "traffic", False):  # per-vehicle kinematics: the numpy path only
         return None
-    rigid = bool(getattr(v, "rigid", False))
-    if rigid:
+    dense = v.axle_dofs is None  # the kernel's two vehicle forms (kernel_numerics)
+    if dense:
+        if v.has_engine:  # pragma: no cover - no coupled-DOF vehicle carries an engine
+            return None
         dphi, dgam, dgv, dcz, dby, dbt, dbf = _dense_vehicle(model)
         S = dense_slots = dphi.shape[0]
         NS = _dense_width_of(n)
@@ -150,8 +156,9 @@ def model_arrays(model, moments: bool = True) -> tuple | None:
         if blocks is None:  # pragma: no cover
             return None
         idx, phi4, gb4, gv4, kb4, contact_slot, t_on_body = blocks
-        inv_body_mass = 1.0 / v.dof_mass[v.body_dof]
-        transfer = v.load_transfer(1.0)
+        body = v.axle_dofs[:, 0]
+        inv_body_mass = 1.0 / np.diag(v.maps.mass_matrix)[body]
+        transfer = v.acceleration_forces()[body]
         # placeholders: the dense vehicle path is not taken (the same types as a dense
         # vehicle's, so that both share one compiled kernel per axle count)
         dense_slots = 0
@@ -198,7 +205,7 @@ def model_arrays(model, moments: bool = True) -> tuple | None:
         float(v.engine_frequency),
         tup(v.engine_phase),
         tup(transfer),
-        bool(rigid),
+        bool(dense),
         int(dense_slots),
         dphi,
         dgam,

@@ -32,9 +32,8 @@ import numpy as np
 
 from vbi_env.config import ConfigError, SolverConfig
 from vbi_env.core.bridge import Bridge, hermite_shape
-from vbi_env.core.constants import GRAVITY
-from vbi_env.core.kernels import model_arrays
-from vbi_env.core.vehicle import IndependentAxleVehicle, RigidBodyVehicle
+from vbi_env.core.kernel_pack import model_arrays
+from vbi_env.core.vehicle_model import VehicleModel
 
 __all__ = [
     "CoupledModel",
@@ -138,8 +137,9 @@ class CoupledModel:
     ----------
     bridge : Bridge
         The meshed deck.
-    vehicle : IndependentAxleVehicle or RigidBodyVehicle
-        The vehicle.
+    vehicle : VehicleModel
+        The vehicle (independent axles, rigid bodies, a traffic), seen only through its
+        interface (:mod:`vbi_env.core.vehicle_model`).
     solver : SolverConfig
         Time step ``dt`` (s), integrator, retained modes or modal cutoff (Hz), static
         correction, interaction, initial state and contact.
@@ -158,7 +158,7 @@ class CoupledModel:
     def __init__(
         self,
         bridge: Bridge,
-        vehicle: IndependentAxleVehicle | RigidBodyVehicle,
+        vehicle: VehicleModel,
         solver: SolverConfig,
         monitor=None,
     ):
@@ -244,9 +244,6 @@ class CoupledModel:
         self.static_loads = v.static_axle_loads
         self.contact_stiffness = v.contact_stiffness
         self.contact_damping = v.contact_damping
-        #: a rigid-body vehicle (docs/model.md §6): its mass matrix couples its DOFs, its
-        #: longitudinal acceleration loads the pitch DOFs, its bodies span the axles
-        self.rigid = bool(getattr(v, "rigid", False))
 
     def _discretise(self) -> None:
         K, nv, n, h = self.n_modes, self.nv, self.n_axles, self.dt
@@ -269,21 +266,13 @@ class CoupledModel:
         gam_b = np.linalg.solve(lhs, rhs)[..., 0]
         self.bridge_phi = phi_b
         self.bridge_gamma = gam_b  # (K, 2): increments of (q, q') per unit modal force
-        # vehicle: dense first-order block
+        # vehicle: dense first-order block, its acceleration rows M^-1 (f - K z - C z') from
+        # the vehicle's maps (lumped or coupled mass, vbi_env.core.vehicle_model)
         Av = np.zeros((2 * nv, 2 * nv))
         Av[:nv, nv:] = np.eye(nv)
         Fv = np.zeros((2 * nv, nv))
-        if self.rigid:  # M^-1 of the (possibly coupled) mass matrix, docs/model.md §6
-            Minv = np.linalg.inv(self.vehicle.mass_matrix)
-            self.vehicle_mass_inverse = Minv
-            Av[nv:, :nv] = -Minv @ self.vehicle.stiffness
-            Av[nv:, nv:] = -Minv @ self.vehicle.damping
-            Fv[nv:] = Minv
-        else:
-            Mv = self.vehicle.dof_mass
-            Av[nv:, :nv] = -self.vehicle.stiffness / Mv[:, None]
-            Av[nv:, nv:] = -self.vehicle.damping / Mv[:, None]
-            Fv[nv:] = np.diag(1.0 / Mv)
+        veh = self.vehicle
+        Av[nv:, :nv], Av[nv:, nv:], Fv[nv:] = veh.maps.first_order_rows(veh.stiffness, veh.damping)
         lhs_v = np.eye(2 * nv) - 0.5 * h * Av
         self.vehicle_phi = np.linalg.solve(lhs_v, np.eye(2 * nv) + 0.5 * h * Av)
         self.vehicle_gamma = np.linalg.solve(lhs_v, 0.5 * h * Fv)  # (2nv, nv)
@@ -320,23 +309,13 @@ class CoupledModel:
         R[:K, nm : 2 * nm] = self.moment_rows.T
         RT = np.zeros((n, 2 * nm + n))
         Rf = np.zeros((nv, 2 * nm + n))
-        if self.rigid:
-            # body acceleration above each axle: P M^-1 (f - K z - C z' - (contact) T)
-            PM = v.body_point_map @ np.linalg.inv(v.mass_matrix)  # (n, nv)
-            R[2 * K : 2 * K + nv, 2 * nm :] = -(PM @ v.stiffness).T
-            R[2 * K + nv :, 2 * nm :] = -(PM @ v.damping).T
-            RT[:, 2 * nm :] = -PM[:, v.contact_dof].T
-            Rf[:, 2 * nm :] = PM.T
-        else:
-            body = v.body_dof
-            mb = v.dof_mass[body]
-            R[2 * K : 2 * K + nv, 2 * nm :] = -v.stiffness[body].T / mb
-            R[2 * K + nv :, 2 * nm :] = -v.damping[body].T / mb
-            for i in range(n):
-                for a in range(n):
-                    if v.contact_dof[i] == body[a]:
-                        RT[i, 2 * nm + a] = -1.0 / mb[a]
-            Rf[body, 2 * nm + np.arange(n)] = 1.0 / mb
+        # body acceleration above each axle: P M^-1 (f - K z - C z' - (contact) T)
+        (
+            R[2 * K : 2 * K + nv, 2 * nm :],
+            R[2 * K + nv :, 2 * nm :],
+            RT[:, 2 * nm :],
+            Rf[:, 2 * nm :],
+        ) = v.maps.body_acceleration_maps(v.stiffness, v.damping, v.contact_dof)
         self.output_state = R
         self.output_force = RT
         self.output_known = Rf
@@ -348,7 +327,7 @@ class CoupledModel:
         }
         if self.dense_phi:
             self.phi_and_outputs = np.ascontiguousarray(np.concatenate([self.PhiT, R], axis=1))
-        #: per-model constants of the compiled kernels (vbi_env.core.kernels)
+        #: per-model constants of the compiled kernels (vbi_env.core.kernel_pack)
         self.kernel_arrays = model_arrays(self)
         #: the same without the bending moments (callers that only need deflections)
         self.kernel_arrays_deflection = model_arrays(self, moments=False)
@@ -446,19 +425,10 @@ class CoupledModel:
         """Return the known forces on the vehicle DOFs (N, N m), shape (*lead, nv).
 
         Engine excitation at ``time`` (s) and the load transfer (independent axles) or pitch
-        moments (rigid bodies) of the longitudinal acceleration ``accel`` (m/s^2 or None).
+        moments (rigid bodies) of the longitudinal acceleration ``accel`` (m/s^2 or None): the
+        vehicle's :meth:`~vbi_env.core.vehicle_model.VehicleModel.known_dof_forces`.
         """
-        fv = np.zeros((*lead, self.nv))
-        body = self.vehicle.body_dof
-        if self.rigid:  # pitch moments of the longitudinal acceleration (docs/model.md §6)
-            if accel is not None and np.any(accel):
-                fv += self.vehicle.pitch_moment(np.broadcast_to(accel, lead))
-        else:
-            if self.vehicle.has_engine:
-                fv[..., body] += self.vehicle.engine_forces(time)
-            if accel is not None and np.any(accel):
-                fv[..., body] += self.vehicle.load_transfer(accel)
-        return fv
+        return self.vehicle.known_dof_forces(time, accel, lead)
 
     def coefficients(self, x_front, speed, time, accel, direction: int = 1) -> StepCoefficients:
         """Coefficients for steps j = 0..m from kinematics arrays of shape (Bk, m+1).
@@ -561,43 +531,26 @@ class CoupledModel:
     def equilibrium_state(self, batch: int, road_r: np.ndarray) -> np.ndarray:
         """Bridge at rest, unloaded; vehicle at rest in static equilibrium on the road.
 
-        ``road_r`` (B, n): road elevation under each axle (m). Every vehicle DOF of axle i is
-        set to r(x_i); velocities zero (docs/model.md §2).
+        ``road_r`` (B, n): road elevation under each axle (m). The vehicle DOFs are its static
+        solution on that road (independent axles: every DOF of axle i at r(x_i), docs/model.md
+        §2; rigid bodies: §6); velocities zero.
         """
         s = np.zeros((batch, self.state_size))
-        if self.rigid:  # the static solution on the road under the axles (docs/model.md §6)
-            K, nv = self.n_modes, self.nv
-            s[:, 2 * K : 2 * K + nv] = self.vehicle.equilibrium_displacement(road_r)
-            return s
-        for i in range(self.n_axles):
-            dofs = [self.vehicle.body_dof[i], self.vehicle.contact_dof[i]]
-            for d in set(dofs):
-                s[:, 2 * self.n_modes + d] = road_r[:, i]
+        s[:, self.iz] = self.vehicle.equilibrium_displacement(road_r)
         return s
 
     def unstretched_axle_state(self, s: np.ndarray, axle: int, contact_height: np.ndarray) -> None:
         """Set axle ``axle`` of states s (B, S) for the logic-control entry (paper Eqs. 3-5).
 
         The axle is set at rest with unstretched springs above the contact point at
-        ``contact_height`` (B,) (m).
+        ``contact_height`` (B,) (m): the vehicle's
+        :meth:`~vbi_env.core.vehicle_model.VehicleModel.logic_control_state` (ConfigError
+        where the kind has none: rigid bodies).
         """
-        v = self.vehicle
-        if self.rigid:
-            raise ConfigError(
-                "initial_state = 'logic-control' is not allowed for a rigid-body vehicle: "
-                "the paper's logic-control entry is defined for independent axles (use "
-                "'equilibrium')"
-            )
-        ax = v.config.axles[axle]
         K = self.n_modes
-        cd = v.contact_dof[axle]
-        bd = v.body_dof[axle]
-        z_c = contact_height + v.static_axle_loads[axle] / v.contact_stiffness[axle]
-        s[:, 2 * K + cd] = z_c
-        s[:, 2 * K + self.nv + cd] = 0.0
-        if bd != cd:
-            s[:, 2 * K + bd] = z_c + GRAVITY * ax.body_mass / ax.suspension_stiffness
-            s[:, 2 * K + self.nv + bd] = 0.0
+        for d, z in self.vehicle.logic_control_state(axle, contact_height):
+            s[:, 2 * K + d] = z
+            s[:, 2 * K + self.nv + d] = 0.0
 
     def contact_force(self, s: np.ndarray, coef_E: np.ndarray, e: np.ndarray) -> np.ndarray:
         """T = E s + e for states (B, S) with E (Bk, n, S) and e (B, n)."""

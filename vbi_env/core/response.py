@@ -152,8 +152,9 @@ def vehicle_accelerations(
     """Return the vehicle DOF accelerations from the vehicle's equations of motion.
 
     z'' = M^-1 (f - K z - C z' - (contact DOFs) T): the one formula of the package for the
-    accelerations of the vehicle DOFs (the body point above each axle is
-    ``body_point_map @ z''`` for a rigid body, ``z''[body_dof]`` otherwise).
+    accelerations of the vehicle DOFs, M^-1 applied by the vehicle's maps
+    (:mod:`vbi_env.core.vehicle_model`; the body point above each axle is
+    ``vehicle.maps.body_points(z'')``).
 
     Parameters
     ----------
@@ -180,9 +181,7 @@ def vehicle_accelerations(
     f = np.array(np.broadcast_to(f, z.shape))
     for i, d in enumerate(v.contact_dof):
         f[..., d] -= T[..., i]
-    if model.rigid:  # a rigid-body vehicle's coupled mass matrix (docs/model.md §6)
-        return f @ model.vehicle_mass_inverse.T
-    return f / v.dof_mass
+    return v.maps.accelerations(f)
 
 
 def contact_deflections(phi: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -580,10 +580,8 @@ def _initial_record(sim: Simulator, rec, keep) -> None:
         keep("vehicle_displacement", z[None])
         keep("vehicle_velocity", zd[None])
         acc = vehicle_accelerations(m, sim.s, sim.T, coef.fv_known[:, 0])
-        if m.rigid:  # the body above each axle, as the later steps' outputs (docs/model.md §6)
-            keep("body_acceleration", (acc @ m.vehicle.body_point_map.T)[None])
-        else:
-            keep("body_acceleration", acc[None][..., m.vehicle.body_dof])
+        # the body above each axle, as the later steps' outputs (the vehicle's maps)
+        keep("body_acceleration", m.vehicle.maps.body_points(acc)[None])
     if "position" in rec:  # the (first vehicle's) front axle's path position
         keep("position", coef.positions[None, :, 0, 0].copy())
     if "vehicle_acceleration" in rec:

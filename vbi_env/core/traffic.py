@@ -48,6 +48,7 @@ from vbi_env.core.plan import (
 from vbi_env.core.reproducibility import DEFAULT_BLAS_THREADS, blas_limit
 from vbi_env.core.road import RoadModel
 from vbi_env.core.vehicle import IndependentAxleVehicle, RigidBodyVehicle, build_vehicle
+from vbi_env.core.vehicle_model import VehicleModel, stack_maps
 
 __all__ = [
     "TrafficCase",
@@ -60,14 +61,14 @@ __all__ = [
 ]
 
 
-class TrafficVehicle:
+class TrafficVehicle(VehicleModel):
     """The vehicles of a traffic as one vehicle of block-diagonal DOFs (SI units).
 
     Each member keeps its own matrices; the DOFs are the members' in entry order, the axles
-    likewise. With a rigid-body member the coupled model treats it as a vehicle with a
-    (block-diagonal) mass matrix, like a rigid-body vehicle (docs/model.md §6: ``rigid``);
-    with independent-axle members only, as independent axles (a diagonal mass, ``dof_mass``),
-    so that one such vehicle's floats are those of the vehicle alone.
+    likewise. Its maps are the members' stacked (:func:`~vbi_env.core.vehicle_model.stack_maps`):
+    with a rigid-body member coupled over the block-diagonal mass matrix, like a rigid-body
+    vehicle (docs/model.md §6); with independent-axle members only lumped (a diagonal mass,
+    ``dof_mass``), so that one such vehicle's floats are those of the vehicle alone.
 
     Parameters
     ----------
@@ -101,8 +102,7 @@ class TrafficVehicle:
         n = sum(m.n_axles for m in self.members)
         nv = sum(m.n_dofs for m in self.members)
         self.n_axles, self.n_dofs = n, nv
-        M, Kv, Cv = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros((nv, nv))
-        body_map = np.zeros((n, nv))
+        Kv, Cv = np.zeros((nv, nv)), np.zeros((nv, nv))
         eq_map = np.zeros((nv, n))
         contact, body, entry, vehicle = [], [], [], []
         self.dof_slices, self.axle_slices = [], []
@@ -113,28 +113,22 @@ class TrafficVehicle:
             self.axle_slices.append(axles)
             Kv[dofs, dofs] = m.stiffness
             Cv[dofs, dofs] = m.damping
-            if getattr(m, "rigid", False):
-                M[dofs, dofs] = m.mass_matrix
-                body_map[axles, dofs] = m.body_point_map
-                eq_map[dofs, axles] = m.equilibrium_map
-            else:
-                M[dofs, dofs] = np.diag(m.dof_mass)
-                for i in range(m.n_axles):
-                    body_map[a0 + i, d0 + m.body_dof[i]] = 1.0
-                    for d in {int(m.body_dof[i]), int(m.contact_dof[i])}:
-                        eq_map[d0 + d, a0 + i] = 1.0  # every DOF of axle i at r(x_i)
+            eq_map[dofs, axles] = m.equilibrium_map
             contact.extend(d0 + np.asarray(m.contact_dof))
             body.extend(d0 + np.asarray(m.body_dof))
             entry.extend([g] * m.n_axles)
             vehicle.extend(k0 + np.asarray(m.axle_vehicle))
             k0 += int(np.max(m.axle_vehicle)) + 1
             d0, a0 = d0 + m.n_dofs, a0 + m.n_axles
-        self.mass_matrix, self.stiffness, self.damping = M, Kv, Cv
-        #: whether some member is a rigid-body vehicle (the coupled model then uses M^-1)
+        self.stiffness, self.damping = Kv, Cv
+        #: the members' maps stacked: lumped if every member's are, else coupled (M^-1)
+        self.maps = stack_maps([m.maps for m in self.members], self.dof_slices, self.axle_slices)
+        self.mass_matrix = self.maps.mass_matrix
+        self.body_point_map = self.maps.body_point_map
+        #: whether some member is a rigid-body vehicle
         self.rigid = any(getattr(m, "rigid", False) for m in self.members)
         #: DOF masses (kg) when every member has independent axles, else None
-        self.dof_mass = None if self.rigid else np.concatenate([m.dof_mass for m in self.members])
-        self.body_point_map = body_map
+        self.dof_mass = getattr(self.maps, "dof_mass", None)
         self.equilibrium_map = eq_map
         self.contact_dof = np.array(contact, dtype=int)
         self.body_dof = np.array(body, dtype=int)
@@ -165,6 +159,33 @@ class TrafficVehicle:
     def equilibrium_displacement(self, road_r: np.ndarray) -> np.ndarray:
         """Return the DOFs (m, rad) at rest on the road ``road_r`` (..., n) under the axles."""
         return np.asarray(road_r, dtype=float) @ self.equilibrium_map.T
+
+    def known_dof_forces(self, time, acceleration, lead: tuple[int, ...]) -> np.ndarray:
+        """Return every member's known DOF forces (N, N m), (*lead, nv).
+
+        ``acceleration`` (m/s^2): each entry's, on a last axis (..., G) (None: none); each
+        member's forces are its own
+        (:meth:`~vbi_env.core.vehicle_model.VehicleModel.known_dof_forces`).
+        """
+        fv = np.zeros((*lead, self.n_dofs))
+        a = None
+        if acceleration is not None:
+            a = np.broadcast_to(acceleration, (*lead, np.shape(acceleration)[-1]))
+        for g, member in enumerate(self.members):
+            ag = None if a is None else a[..., g]
+            fv[..., self.dof_slices[g]] = member.known_dof_forces(time, ag, lead)
+        return fv
+
+    def acceleration_forces(self) -> np.ndarray:
+        """Return every member's DOF forces per unit acceleration of its own (N per m/s^2)."""
+        return np.concatenate([m.acceleration_forces() for m in self.members])
+
+    def logic_control_state(self, axle: int, contact_height) -> list[tuple[int, np.ndarray]]:
+        """Refuse (ConfigError): a traffic's vehicles start in static equilibrium."""
+        raise ConfigError(
+            "initial_state = 'logic-control' is not allowed with traffic: its vehicles start "
+            "in static equilibrium on the road ('equilibrium')"
+        )
 
     def __repr__(self) -> str:
         """Return the members, axle count and mass (t)."""
@@ -267,25 +288,11 @@ class TrafficModel(CoupledModel):
         """Return the known vehicle forces (N, N m), (*lead, nv), of each entry's own motion.
 
         Engine excitation (independent axles) and the load transfer or pitch moments of each
-        entry's acceleration at ``time`` (s); ``accel`` is unused.
+        entry's acceleration at ``time`` (s), each member's own
+        (:meth:`TrafficVehicle.known_dof_forces`); ``accel`` is unused.
         """
         _, _, a = self.entry_kinematics(time)
-        a = np.broadcast_to(a, (*lead, a.shape[-1]))
-        fv = np.zeros((*lead, self.nv))
-        veh = self.vehicle
-        for g, member in enumerate(veh.members):
-            dofs = veh.dof_slices[g]
-            ag = a[..., g]
-            if getattr(member, "rigid", False):
-                if np.any(ag):
-                    fv[..., dofs] += member.pitch_moment(ag)
-                continue
-            body = dofs.start + member.body_dof
-            if member.has_engine:
-                fv[..., body] += member.engine_forces(time)
-            if np.any(ag):
-                fv[..., body] += member.load_transfer(ag)
-        return fv
+        return self.vehicle.known_dof_forces(time, a, lead)
 
     def describe(self) -> dict:
         """Return the model's size (:meth:`CoupledModel.describe`) and its entry count."""

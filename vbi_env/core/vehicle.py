@@ -1,4 +1,4 @@
-"""The vehicles: independent two-mass axles (paper Fig. 2, Eqs. 1-2, Table 2) and rigid bodies.
+r"""The vehicles: independent two-mass axles (paper Fig. 2, Eqs. 1-2, Table 2) and rigid bodies.
 
 Vertical coordinates are measured upward from static equilibrium, so gravity appears only as
 the static axle loads W_i = (m1_i + m2_i) g carried by the deck. Each axle contributes a body
@@ -6,7 +6,10 @@ DOF (sprung mass m1 on the suspension k1, d1) and, unless it is a degenerate spr
 axle DOF (unsprung mass m2 on the tyre k2, d2). The "contact element" of an axle is its tyre,
 or for a degenerate axle its suspension, bearing on the road/deck contact point
 (:class:`IndependentAxleVehicle`). :class:`RigidBodyVehicle` is the pitch-plane half-truck of
-rigid bodies (docs/model.md §6). ``Vehicle``, the former name of
+rigid bodies (docs/model.md §6). Both are :class:`~vbi_env.core.vehicle_model.VehicleModel`\ s,
+the one interface the coupled model sees: the independent axles with lumped maps (a diagonal
+mass matrix, each axle's DOFs a block of their own), the rigid bodies with coupled ones.
+``Vehicle``, the former name of
 :class:`IndependentAxleVehicle`, is kept with a ``DeprecationWarning``.
 """
 
@@ -15,21 +18,25 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from vbi_env.config import RigidVehicleConfig, VehicleConfig, coerce_vehicle
+from vbi_env.config import ConfigError, RigidVehicleConfig, VehicleConfig, coerce_vehicle
 from vbi_env.core.actuator import LongitudinalActuator
 from vbi_env.core.constants import GRAVITY
+from vbi_env.core.vehicle_model import CoupledMaps, LumpedMaps, VehicleModel
 from vbi_env.errors import deprecated_aliases
 
 __all__ = ["GRAVITY", "IndependentAxleVehicle", "RigidBodyVehicle", "build_vehicle"]
 
 
-class IndependentAxleVehicle:
+class IndependentAxleVehicle(VehicleModel):
     """Matrices and loads of an n-axle vehicle of independent axles (SI units).
 
     Each axle is a sprung body mass on its suspension over an unsprung axle mass on its tyre
     (two DOFs, bounce only; one for a degenerate sprung mass), independent of the other axles
     but for the load transfer of a longitudinal acceleration; no pitch (the rigid-body vehicle
-    is :class:`RigidBodyVehicle`). Built with :func:`build_vehicle`; docs/model.md §2.
+    is :class:`RigidBodyVehicle`). Built with :func:`build_vehicle`; docs/model.md §2. The
+    block-diagonal case of :class:`~vbi_env.core.vehicle_model.VehicleModel`: lumped maps
+    (:class:`~vbi_env.core.vehicle_model.LumpedMaps`), each axle's DOFs a block of their own
+    (``axle_dofs``).
 
     Parameters
     ----------
@@ -59,6 +66,13 @@ class IndependentAxleVehicle:
         Total mass (kg).
     length : float
         Distance from the front to the rear axle (m).
+    maps : LumpedMaps
+        The DOF masses and the body DOF of each axle, as the coupled model applies them.
+    axle_dofs : numpy.ndarray
+        Body and contact DOF of each axle, shape (n, 2).
+    equilibrium_map : numpy.ndarray
+        DOFs at rest on a road of unit elevation under axle i (every DOF of axle i: 1),
+        shape (nv, n).
     """
 
     def __init__(self, config: VehicleConfig):
@@ -98,6 +112,11 @@ class IndependentAxleVehicle:
         self.contact_dof = np.array(contact_dof)
         self.contact_stiffness = np.array(kc, dtype=float)
         self.contact_damping = np.array(cc, dtype=float)
+        self.maps = LumpedMaps(self.dof_mass, self.body_dof)
+        self.axle_dofs = np.stack([self.body_dof, self.contact_dof], axis=1)
+        self.equilibrium_map = np.zeros((n, self.n_axles))
+        for i in range(self.n_axles):
+            self.equilibrium_map[[body_dof[i], contact_dof[i]], i] = 1.0
         self.static_axle_loads = GRAVITY * np.array([ax.body_mass + ax.axle_mass for ax in axles])
         self.total_mass = float(self.dof_mass.sum())
         self.length = float(self.axle_offsets[-1])
@@ -172,6 +191,53 @@ class IndependentAxleVehicle:
         """Total longitudinal tyre force m a (N) needed for the acceleration."""
         return self.total_mass * np.asarray(acceleration, dtype=float)
 
+    def known_dof_forces(self, time, acceleration, lead: tuple[int, ...]) -> np.ndarray:
+        """Return the engine excitation and load transfer on the body DOFs (N), (*lead, nv).
+
+        :meth:`engine_forces` at ``time`` (s) and :meth:`load_transfer` of ``acceleration``
+        (m/s^2; None or all zero: none), zero on the axle DOFs.
+        """
+        fv = np.zeros((*lead, self.n_dofs))
+        body = self.body_dof
+        if self.has_engine:
+            fv[..., body] += self.engine_forces(time)
+        if acceleration is not None and np.any(acceleration):
+            fv[..., body] += self.load_transfer(acceleration)
+        return fv
+
+    def acceleration_forces(self) -> np.ndarray:
+        """Return the load transfer of a unit acceleration on the body DOFs (N per m/s^2)."""
+        f = np.zeros(self.n_dofs)
+        f[self.body_dof] = self.load_transfer(1.0)
+        return f
+
+    def equilibrium_displacement(self, road_r: np.ndarray) -> np.ndarray:
+        """Return the DOFs (m), (..., nv): every DOF of axle i at r(x_i) (docs/model.md §2).
+
+        ``road_r`` (..., n): the road elevation under each axle (m).
+        """
+        road_r = np.asarray(road_r, dtype=float)
+        z = np.zeros((*road_r.shape[:-1], self.n_dofs))
+        for i in range(self.n_axles):
+            for d in {int(self.body_dof[i]), int(self.contact_dof[i])}:
+                z[..., d] = road_r[..., i]
+        return z
+
+    def logic_control_state(self, axle: int, contact_height) -> list[tuple[int, np.ndarray]]:
+        """Return the contact DOF, then the body DOF (m) of axle ``axle`` entering at rest.
+
+        The springs unstretched above the contact point at ``contact_height`` (m, (B,)):
+        z_c = h + W_i / k_c, the body g m1 / k1 above it (paper Eqs. 3-5).
+        """
+        ax = self.config.axles[axle]
+        cd = int(self.contact_dof[axle])
+        bd = int(self.body_dof[axle])
+        z_c = contact_height + self.static_axle_loads[axle] / self.contact_stiffness[axle]
+        out = [(cd, z_c)]
+        if bd != cd:
+            out.append((bd, z_c + GRAVITY * ax.body_mass / ax.suspension_stiffness))
+        return out
+
     def __repr__(self) -> str:
         """Return the name, axle count, mass (t) and axle offsets (m)."""
         return (
@@ -185,7 +251,7 @@ class IndependentAxleVehicle:
 # ------------------------------------------------------------------------------------------
 
 
-class RigidBodyVehicle:
+class RigidBodyVehicle(VehicleModel):
     """Rigid bodies with bounce and pitch on n axles (the 2D half-truck, docs/model.md §6).
 
     Degrees of freedom, upward from static equilibrium: the (tractor) body's bounce z (m) and
@@ -205,6 +271,10 @@ class RigidBodyVehicle:
     fifth-wheel pin: the vertical displacement is continuous there, z_2 + d_p2 theta_2 =
     z_1 + d_p1 theta_1 with d_pb the pin's distance ahead of body b's CG, which eliminates the
     trailer's bounce; the mass matrix in the remaining coordinates is then not diagonal.
+
+    Its :class:`~vbi_env.core.vehicle_model.VehicleModel` maps are coupled
+    (:class:`~vbi_env.core.vehicle_model.CoupledMaps`: M^-1 of the full mass matrix, the body
+    point above each axle z_b + d_i theta_b), even where the mass matrix is diagonal.
 
     Parameters
     ----------
@@ -341,6 +411,7 @@ sequence of float
         P[np.arange(n), 2 * owner] = 1.0
         P[np.arange(n), 2 * owner + 1] = self.lever_arms
         self.body_point_map = P @ T
+        self.maps = CoupledMaps(self.mass_matrix, self.body_point_map)
         self.body_dof = np.arange(nv - n)
         self.axle_vehicle = np.zeros(n, dtype=int)  # one vehicle (no rigid-body platoons)
         self.total_mass = float(sum(b[0] for b in bodies) + m_u.sum())
@@ -561,6 +632,29 @@ sequence of float
     def horizontal_force(self, acceleration) -> np.ndarray:
         """Total longitudinal tyre force m_tot a (N) needed for the acceleration."""
         return self.total_mass * np.asarray(acceleration, dtype=float)
+
+    def known_dof_forces(self, time, acceleration, lead: tuple[int, ...]) -> np.ndarray:
+        """Return the pitch moments of ``acceleration`` (N m), (*lead, nv) (docs/model.md §6).
+
+        ``time`` (s) is unused (no engine excitation); ``acceleration`` (m/s^2) None or all
+        zero: zero forces.
+        """
+        fv = np.zeros((*lead, self.n_dofs))
+        if acceleration is not None and np.any(acceleration):
+            fv += self.pitch_moment(np.broadcast_to(acceleration, lead))
+        return fv
+
+    def acceleration_forces(self) -> np.ndarray:
+        """Return the generalised pitch forces of a unit acceleration (N m per m/s^2), (nv,)."""
+        return self.pitch_moment(1.0)
+
+    def logic_control_state(self, axle: int, contact_height) -> list[tuple[int, np.ndarray]]:
+        """Refuse (ConfigError): the logic-control entry is defined for independent axles."""
+        raise ConfigError(
+            "initial_state = 'logic-control' is not allowed for a rigid-body vehicle: "
+            "the paper's logic-control entry is defined for independent axles (use "
+            "'equilibrium')"
+        )
 
     def equilibrium_displacement(self, road_r: np.ndarray) -> np.ndarray:
         """Return the vehicle DOFs (m, rad) at rest in static equilibrium on a road.
