@@ -34,13 +34,13 @@ import numpy as np
 
 from agents.experts import BrakingExpert, SpeedControlExpert
 from agents.learned_v1 import parse_run_stem
-from agents.oracle import SpeedProfiles, constant_grid
+from agents.oracle import constant_grid
 from agents.plots_v1 import plot_learning_curves_v2, plot_pareto_v1
 from agents.plugin import load_callable
 from agents.policy_search import load_policy as load_search_policy
-from agents.references import LADDER, Families, OnsetProfiles, best_known, ladder, optimise
+from agents.references import LADDER, best_known, ladder, optimise, replay
 from agents.rollout_v1 import policy_controller, run_batch
-from agents.scores import aggregate, condition_normalised_score, score_matrix
+from agents.scores import aggregate, condition_normalised_score, ranking_agreement, score_matrix
 from agents.suite_v1 import provenance
 from agents.suite_v2 import (
     FULL_V2,
@@ -66,9 +66,7 @@ __all__ = [
     "learned_runs",
     "markdown_v2",
     "parser",
-    "ranking_agreement",
     "references_v2",
-    "replay",
     "run",
     "run_suite_v2",
 ]
@@ -255,44 +253,6 @@ def _play(task, runs, observation, refs, config=None):
     return stats
 
 
-def replay(task: str, published: Mapping[str, Any], refs: Mapping[str, Any]) -> dict[str, Any]:
-    """The optimiser's solutions of one test set replayed on another's episodes.
-
-    Each episode of ``refs`` takes the solution of the ``published`` episode of its road class
-    with the nearest initial speed (what a policy that memorised the published set would do on
-    episodes it has not seen: the first observation gives the class and the initial speed
-    away), started at its own initial speed; privileged like the references (exact speed and
-    position). Returns the stats of :func:`_play` for one run.
-    """
-    opt_p, opt_t = published["optimiser"], refs["optimiser"]
-    roads_p = np.asarray(published["roads"])
-    v0_p, v0_t = np.asarray(opt_p["initial_speed"]), np.asarray(opt_t["initial_speed"])
-    pick = []
-    for road, v in zip(refs["roads"], v0_t, strict=True):
-        same = np.flatnonzero(roads_p == road)
-        if not same.size:
-            raise ValueError(f"road class {road!r} has no episode in the published test set")
-        pick.append(int(same[np.argmin(np.abs(v0_p[same] - v))]))
-    families = [opt_p["family"][j] for j in pick]
-    parts = []
-    for i, (j, fam) in enumerate(zip(pick, families, strict=True)):
-        if fam == "onset":
-            x, a, vf = opt_p["onset"][j]
-            parts.append((1, OnsetProfiles([v0_t[i]], [x], [a], [vf])))
-        elif fam == "knots":  # the published profile from this episode's initial speed
-            knots = np.array(opt_p["knots"][j], dtype=float)
-            knots[0] = v0_t[i]
-            parts.append((1, SpeedProfiles(knots[None, :])))
-        else:  # a held speed: the published hindsight constant, or the initial speed
-            v = published["hindsight_speed"][j] if fam == "hindsight" else v0_t[i]
-            parts.append((1, SpeedProfiles(np.array([[v]], dtype=float))))
-    out = run_batch(task, refs["seeds"], refs["roads"], Families(parts))
-    stats = {k: out[k][None, :] for k in ("return", "daf", "travel_time")}
-    stats.update(payload=out["payload"], initial_speed=out["initial_speed"])
-    stats["config_hash"] = out.config_hash
-    return stats
-
-
 def _summary(base, stats, scores, roads, order, reps, beats):
     rows = []
     for road in [*order, "all"]:
@@ -441,42 +401,6 @@ def run_suite_v2(
             if log is not None:
                 log(f"{name_of_task} S={s}: policies in {time.perf_counter() - start:.1f} s")
     return rows, episodes, record
-
-
-def ranking_agreement(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Do two test sets rank the rows alike? Per task, every pair of rows (policy, observation)
-    scored on both test seeds whose mean-score CIs are disjoint on *both* sets: ``agree`` is
-    True where both sets order the pair the same way (the "all road classes" rows)."""
-    shown = [r for r in rows if r["road"] == "all" and r["policy"] != "best-known"]
-    seeds = list(dict.fromkeys(r["test_seed"] for r in shown))
-    out: list[dict[str, Any]] = []
-    if len(seeds) < 2:
-        return out
-    a_seed, b_seed = seeds[:2]
-    for task in dict.fromkeys(r["task"] for r in shown):
-        by = {
-            s: {
-                (r["policy"], r["observation"]): r
-                for r in shown
-                if r["task"] == task and r["test_seed"] == s
-            }
-            for s in (a_seed, b_seed)
-        }
-        keys = sorted(set(by[a_seed]) & set(by[b_seed]))
-        for i, k1 in enumerate(keys):
-            for k2 in keys[i + 1 :]:
-                sides = []
-                for s in (a_seed, b_seed):
-                    r1, r2 = by[s][k1], by[s][k2]
-                    if r1["score_mean_lo"] > r2["score_mean_hi"]:
-                        sides.append(1)
-                    elif r2["score_mean_lo"] > r1["score_mean_hi"]:
-                        sides.append(-1)
-                    else:
-                        sides.append(0)
-                if 0 not in sides:
-                    out.append({"task": task, "pair": (k1, k2), "agree": sides[0] == sides[1]})
-    return out
 
 
 def _ci(r: Mapping[str, Any], key: str) -> str:

@@ -58,6 +58,7 @@ __all__ = [
     "best_known",
     "ladder",
     "optimise",
+    "replay",
 ]
 
 #: the rungs of the information ladder, lowest first (the names of the reference rows)
@@ -411,3 +412,42 @@ def best_known(
         beaten[name] = int(np.sum(runs_best > np.asarray(optimiser) + tolerance))
         top = np.maximum(top, runs_best)
     return top, beaten
+
+
+def replay(task: str, published: Mapping[str, Any], refs: Mapping[str, Any]) -> dict[str, Any]:
+    """The optimiser's solutions of one test set replayed on another's episodes.
+
+    Each episode of ``refs`` takes the solution of the ``published`` episode of its road class
+    with the nearest initial speed (what a policy that memorised the published set would do on
+    episodes it has not seen: the first observation gives the class and the initial speed
+    away), started at its own initial speed; privileged like the references (exact speed and
+    position). Returns ``return``, ``daf``, ``travel_time`` (1, n), ``payload``,
+    ``initial_speed`` (n,) and ``config_hash``: one run's stats, as a scored policy's.
+    """
+    opt_p, opt_t = published["optimiser"], refs["optimiser"]
+    roads_p = np.asarray(published["roads"])
+    v0_p, v0_t = np.asarray(opt_p["initial_speed"]), np.asarray(opt_t["initial_speed"])
+    pick = []
+    for road, v in zip(refs["roads"], v0_t, strict=True):
+        same = np.flatnonzero(roads_p == road)
+        if not same.size:
+            raise ValueError(f"road class {road!r} has no episode in the published test set")
+        pick.append(int(same[np.argmin(np.abs(v0_p[same] - v))]))
+    families = [opt_p["family"][j] for j in pick]
+    parts = []
+    for i, (j, fam) in enumerate(zip(pick, families, strict=True)):
+        if fam == "onset":
+            x, a, vf = opt_p["onset"][j]
+            parts.append((1, OnsetProfiles([v0_t[i]], [x], [a], [vf])))
+        elif fam == "knots":  # the published profile from this episode's initial speed
+            knots = np.array(opt_p["knots"][j], dtype=float)
+            knots[0] = v0_t[i]
+            parts.append((1, SpeedProfiles(knots[None, :])))
+        else:  # a held speed: the published hindsight constant, or the initial speed
+            v = published["hindsight_speed"][j] if fam == "hindsight" else v0_t[i]
+            parts.append((1, SpeedProfiles(np.array([[v]], dtype=float))))
+    out = run_batch(task, refs["seeds"], refs["roads"], Families(parts))
+    stats = {k: out[k][None, :] for k in ("return", "daf", "travel_time")}
+    stats.update(payload=out["payload"], initial_speed=out["initial_speed"])
+    stats["config_hash"] = out.config_hash
+    return stats

@@ -25,12 +25,20 @@ where rliable imports).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.stats import trim_mean
 
-__all__ = ["MIN_GAP", "aggregate", "condition_normalised_score", "normalised_score", "score_matrix"]
+__all__ = [
+    "MIN_GAP",
+    "aggregate",
+    "condition_normalised_score",
+    "normalised_score",
+    "ranking_agreement",
+    "score_matrix",
+]
 
 #: smallest oracle-over-constant return gap used as the denominator (return units)
 MIN_GAP = 1e-6
@@ -161,3 +169,39 @@ def aggregate(matrix: np.ndarray, reps: int, seed: int = 0) -> dict[str, float]:
         lo, hi = np.percentile(values, [2.5, 97.5])
         out[f"{name}_lo"], out[f"{name}_hi"] = float(lo), float(hi)
     return {k: out[k] for k in ("iqm", "iqm_lo", "iqm_hi", "mean", "mean_lo", "mean_hi")}
+
+
+def ranking_agreement(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Do two test sets rank the rows alike? Per task, every pair of rows (policy, observation)
+    scored on both test seeds whose mean-score CIs are disjoint on *both* sets: ``agree`` is
+    True where both sets order the pair the same way (the "all road classes" rows)."""
+    shown = [r for r in rows if r["road"] == "all" and r["policy"] != "best-known"]
+    seeds = list(dict.fromkeys(r["test_seed"] for r in shown))
+    out: list[dict[str, Any]] = []
+    if len(seeds) < 2:
+        return out
+    a_seed, b_seed = seeds[:2]
+    for task in dict.fromkeys(r["task"] for r in shown):
+        by = {
+            s: {
+                (r["policy"], r["observation"]): r
+                for r in shown
+                if r["task"] == task and r["test_seed"] == s
+            }
+            for s in (a_seed, b_seed)
+        }
+        keys = sorted(set(by[a_seed]) & set(by[b_seed]))
+        for i, k1 in enumerate(keys):
+            for k2 in keys[i + 1 :]:
+                sides = []
+                for s in (a_seed, b_seed):
+                    r1, r2 = by[s][k1], by[s][k2]
+                    if r1["score_mean_lo"] > r2["score_mean_hi"]:
+                        sides.append(1)
+                    elif r2["score_mean_lo"] > r1["score_mean_hi"]:
+                        sides.append(-1)
+                    else:
+                        sides.append(0)
+                if 0 not in sides:
+                    out.append({"task": task, "pair": (k1, k2), "agree": sides[0] == sides[1]})
+    return out

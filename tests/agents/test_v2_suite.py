@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.bench_v2 import episodes_v2, ranking_agreement, references_v2, replay, run_suite_v2
+from agents.bench_v2 import episodes_v2, references_v2, run_suite_v2
 from agents.evaluate import main
-from agents.references import OnsetProfiles, best_known, ladder, optimise
+from agents.references import OnsetProfiles, best_known, ladder, optimise, replay
 from agents.rollout_v1 import policy_controller, run_batch
+from agents.scores import ranking_agreement
 from agents.suite_v1 import SEED_SETS
 from agents.suite_v2 import (
     PUBLISHED_TEST_SEED,
