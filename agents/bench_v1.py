@@ -47,7 +47,7 @@ from agents.suite_v1 import (
     provenance,
     task_id,
 )
-from agents.tables import write_csv
+from agents.tables import score_cell, score_tables, write_csv
 from vbi_env.core import kernels
 
 __all__ = [
@@ -345,29 +345,26 @@ def _score_known(pol, task, observation, refs, budget, name):
     return _rows(task, name, observation, stats, refs, budget, results[0].config_hash, results)
 
 
+#: the columns of the v1 tables: (header, cell of a summary row)
+_COLUMNS_MD = (
+    ("task", lambda r: r["task"]),
+    ("road", lambda r: r["road"]),
+    ("observation", lambda r: r["observation"]),
+    ("policy", lambda r: r["policy"]),
+    ("runs x episodes", lambda r: f"{r['runs']} x {r['episodes']}"),
+    ("score IQM [95 % CI]", lambda r: score_cell(r, "iqm")),
+    ("score mean [95 % CI]", lambda r: score_cell(r, "mean")),
+    ("return", lambda r: f"{r['return_mean']:.3f}"),
+    ("DAF", lambda r: f"{r['daf_mean']:.4f}"),
+    ("travel time (s)", lambda r: f"{r['travel_time_mean']:.2f}"),
+)
+
+
 def markdown_v1(rows: Sequence[Mapping[str, Any]]) -> str:
     """Two Markdown tables: per observation mode (all road classes) and per road class."""
-    head = (
-        "| task | road | observation | policy | runs x episodes | score IQM [95 % CI] | "
-        "score mean [95 % CI] | return | DAF | travel time (s) |\n"
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    return score_tables(
+        rows, _COLUMNS_MD, ("Per observation mode (all road classes)", "Per road class")
     )
-    out = []
-    for title, keep in (
-        ("Per observation mode (all road classes)", lambda r: r["road"] == "all"),
-        ("Per road class", lambda r: r["road"] != "all"),
-    ):
-        lines = [f"### {title}", "", head]
-        for r in (r for r in rows if keep(r)):
-            lines.append(
-                f"| {r['task']} | {r['road']} | {r['observation']} | {r['policy']} | "
-                f"{r['runs']} x {r['episodes']} | {r['score_iqm']:.3f} "
-                f"[{r['score_iqm_lo']:.3f}, {r['score_iqm_hi']:.3f}] | {r['score_mean']:.3f} "
-                f"[{r['score_mean_lo']:.3f}, {r['score_mean_hi']:.3f}] | {r['return_mean']:.3f} | "
-                f"{r['daf_mean']:.4f} | {r['travel_time_mean']:.2f} |"
-            )
-        out.append("\n".join(lines))
-    return "\n\n".join(out)
 
 
 def parser(parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:

@@ -54,7 +54,7 @@ from agents.suite_v2 import (
     task_id_v2,
     validation_seeds,
 )
-from agents.tables import write_csv
+from agents.tables import score_cell, score_tables, write_csv
 from agents.training import load_policy as load_trained_policy
 from vbi_env.core import kernels
 
@@ -403,33 +403,31 @@ def run_suite_v2(
     return rows, episodes, record
 
 
-def _ci(r: Mapping[str, Any], key: str) -> str:
-    return f"{r[f'score_{key}']:.3f} [{r[f'score_{key}_lo']:.3f}, {r[f'score_{key}_hi']:.3f}]"
+def _maybe(value: float, spec: str) -> str:
+    return "" if np.isnan(value) else format(value, spec)
+
+
+#: the columns of the v2 tables: (header, cell of a summary row)
+_COLUMNS_MD = (
+    ("task", lambda r: r["task"]),
+    ("S", lambda r: str(r["test_seed"])),
+    ("road", lambda r: r["road"]),
+    ("observation", lambda r: r["observation"]),
+    ("policy", lambda r: r["policy"]),
+    ("runs x episodes", lambda r: f"{r['runs']} x {r['episodes']}"),
+    ("score IQM [95 % CI]", lambda r: score_cell(r, "iqm")),
+    ("score mean [95 % CI]", lambda r: score_cell(r, "mean")),
+    ("return", lambda r: f"{r['return_mean']:.3f}"),
+    ("DAF", lambda r: _maybe(r["daf_mean"], ".4f")),
+    ("travel time (s)", lambda r: _maybe(r["travel_time_mean"], ".2f")),
+    ("beats optimiser", lambda r: str(r["beats_optimiser"])),
+)
 
 
 def markdown_v2(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Markdown tables: per test seed over all road classes, then per road class."""
-    head = (
-        "| task | S | road | observation | policy | runs x episodes | score IQM [95 % CI] | "
-        "score mean [95 % CI] | return | DAF | travel time (s) | beats optimiser |\n"
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-    )
-    out = []
-    for title, keep in (
-        ("All road classes", lambda r: r["road"] == "all"),
-        ("Per road class", lambda r: r["road"] != "all"),
-    ):
-        lines = [f"### {title}", "", head]
-        for r in (r for r in rows if keep(r)):
-            daf = "" if np.isnan(r["daf_mean"]) else f"{r['daf_mean']:.4f}"
-            tt = "" if np.isnan(r["travel_time_mean"]) else f"{r['travel_time_mean']:.2f}"
-            lines.append(
-                f"| {r['task']} | {r['test_seed']} | {r['road']} | {r['observation']} | "
-                f"{r['policy']} | {r['runs']} x {r['episodes']} | {_ci(r, 'iqm')} | "
-                f"{_ci(r, 'mean')} | {r['return_mean']:.3f} | {daf} | {tt} | "
-                f"{r['beats_optimiser']} |"
-            )
-        out.append("\n".join(lines))
+    """Markdown tables: over all road classes, then per road class (every test seed), and
+    whether the test sets rank alike (:func:`agents.scores.ranking_agreement`)."""
+    out = [score_tables(rows, _COLUMNS_MD)]
     pairs = ranking_agreement(rows)
     if pairs:
         agree = sum(p["agree"] for p in pairs)

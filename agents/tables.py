@@ -16,6 +16,8 @@ import numpy as np
 __all__ = [
     "comparison_markdown",
     "markdown_table",
+    "score_cell",
+    "score_tables",
     "write_csv",
 ]
 
@@ -88,3 +90,30 @@ def comparison_markdown(comparison: Sequence[Mapping[str, Any]]) -> str:
         for c in comparison
     ]
     return head + "\n".join(lines) + "\n"
+
+
+def score_cell(row: Mapping[str, Any], key: str) -> str:
+    """``"0.123 [0.045, 0.201]"``: the score statistic ``key`` (``iqm``, ``mean``) of a summary
+    row with its 95 % CI, three decimals."""
+    return f"{row[f'score_{key}']:.3f} [{row[f'score_{key}_lo']:.3f}, {row[f'score_{key}_hi']:.3f}]"
+
+
+def score_tables(
+    rows: Sequence[Mapping[str, Any]],
+    columns: Sequence[tuple[str, Any]],
+    titles: tuple[str, str] = ("All road classes", "Per road class"),
+) -> str:
+    """Two Markdown tables of a suite's summary rows: those over all road classes
+    (``road == "all"``), then those per road class.
+
+    ``columns``: (header, ``cell(row) -> str``) pairs, in order; ``titles``: the two tables'
+    headings (level 3).
+    """
+    head = "| " + " | ".join(h for h, _ in columns) + " |\n" + "| --- " * len(columns) + "|"
+    out = []
+    keeps = (lambda r: r["road"] == "all", lambda r: r["road"] != "all")
+    for title, keep in zip(titles, keeps, strict=True):
+        lines = [f"### {title}", "", head]
+        lines += ["| " + " | ".join(cell(r) for _, cell in columns) + " |" for r in rows if keep(r)]
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
