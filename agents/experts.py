@@ -36,6 +36,7 @@ from agents.roughness import RoughnessEstimator
 from vbi_env.envs import V1_IDS, V2_IDS, ActionMap, ObservationLayout  # registers the ids
 
 __all__ = [
+    "BRAKING_BOUNDS",
     "BRAKING_DEFAULTS",
     "HOLD_TIME",
     "OBSERVATION_MODES",
@@ -63,6 +64,14 @@ BRAKING_DEFAULTS: dict[str, float] = {
     "margin": 0.5,
     "lead": 6.0,
     "release_time": 0.9,
+}
+#: the range of each braking-expert parameter (m/s^2, m/s, m, s): the policy search's box
+#: and the optimiser's ``rule`` family's
+BRAKING_BOUNDS: dict[str, tuple[float, float]] = {
+    "deceleration": (0.5, 5.0),
+    "margin": (0.0, 2.0),
+    "lead": (0.0, 15.0),
+    "release_time": (0.0, 2.0),
 }
 #: per observation mode: the channel groups (name patterns of the layout) whose log-RMS over
 #: the estimation window are the roughness features (SI units: m/s, rad/s, m/s^2)

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from agents.experts import (
+    BRAKING_BOUNDS,
     BRAKING_DEFAULTS,
     OBSERVATION_MODES,
     SPEED_CONTROL_DATA,
@@ -82,12 +83,7 @@ FAMILIES: dict[str, dict[str, tuple[float, float]]] = {
         "payload_slope": (-8.0, 8.0),
         "estimation_distance": (5.0, 60.0),
     },
-    "braking": {
-        "deceleration": (0.5, 5.0),
-        "margin": (0.0, 2.0),
-        "lead": (0.0, 15.0),
-        "release_time": (0.0, 2.0),
-    },
+    "braking": dict(BRAKING_BOUNDS),
 }
 
 

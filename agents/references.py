@@ -28,7 +28,13 @@ range [``min_speed``, ``max_speed``]:
   the exit) are its members; started from a hold-then-brake to the target (``braking``) or a
   change to the hindsight speed after 20 m (``speed-control``).
 
-Both search normalised parameters in [0, 1] (step size :data:`SIGMA0_UNIT`), one CMA-ES per
+- ``rule`` (``braking`` only): the closed-loop hold-then-brake rule of
+  :class:`agents.experts.BrakingExpert` (brake at the deceleration that meets the target,
+  release ahead of it), its four parameters searched per episode within
+  :data:`agents.experts.BRAKING_BOUNDS`; started from the expert's defaults. The set-point
+  families track their profile with a 1 s time constant; this one acts on the brake directly.
+
+All search normalised parameters in [0, 1] (step size :data:`SIGMA0_UNIT`), one CMA-ES per
 episode and family, seeded by the episode's env seed; each generation's candidates of every
 episode and both families run as one native vector-env batch, every candidate with its
 episode's seed and road class, so all see the same road and payload.
@@ -45,7 +51,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.experts import HOLD_TIME, hold_action
+from agents.experts import (
+    BRAKING_BOUNDS,
+    BRAKING_DEFAULTS,
+    HOLD_TIME,
+    BrakingExpert,
+    EnvView,
+    hold_action,
+)
 from agents.oracle import SpeedProfiles, constant_grid
 from agents.rollout_v1 import run_batch
 from agents.suite_v2 import BudgetV2, short_task
@@ -53,6 +66,7 @@ from agents.suite_v2 import BudgetV2, short_task
 __all__ = [
     "LADDER",
     "SIGMA0_UNIT",
+    "BrakingRules",
     "Families",
     "OnsetProfiles",
     "best_known",
@@ -71,6 +85,8 @@ _ONSET_START_DISTANCE = 20.0
 _ONSET_START_DECELERATION = 2.0
 
 _FIELDS = ("return", "daf", "travel_time")
+#: CMA-ES seed offset of each family (added to the episode's env seed)
+_FAMILY_SEED = {"knots": 0, "onset": 7919, "rule": 15887}
 
 
 class OnsetProfiles:
@@ -115,6 +131,36 @@ class OnsetProfiles:
             v = np.asarray(info["speed"], dtype=float)
             v_set = self.set_point(info["position"])
             return hold_action(v_set, v, action_map).reshape(-1, 1)
+
+        return control
+
+
+class BrakingRules:
+    """The closed-loop hold-then-brake rule (:class:`agents.experts.BrakingExpert`), its four
+    parameters per row: the optimiser's ``rule`` family on ``braking``.
+
+    Parameters
+    ----------
+    params : numpy.ndarray
+        (n, 4) parameters per row, in the order of ``names``.
+    names : sequence of str
+        The parameter names (:data:`agents.experts.BRAKING_BOUNDS`).
+    """
+
+    needs_env = True
+
+    def __init__(self, params: np.ndarray, names: Sequence[str]):
+        self.params = np.atleast_2d(np.asarray(params, dtype=float))
+        self.names = list(names)
+
+    def __call__(self, venv: Any):
+        view = EnvView.from_env(venv)
+        rules = [BrakingExpert(view, **dict(zip(self.names, p, strict=True))) for p in self.params]
+        for r in rules:
+            r.reset(1)
+
+        def control(obs: np.ndarray, info: Mapping[str, np.ndarray]) -> np.ndarray:
+            return np.concatenate([r(obs[i : i + 1]) for i, r in enumerate(rules)])
 
         return control
 
@@ -246,7 +292,8 @@ def optimise(
     -------
     dict
         Per episode: ``return``, ``daf``, ``travel_time``; ``family`` (``"hindsight"``,
-        ``"hold"``, ``"knots"`` or ``"onset"``: which found the best), ``knots`` (n, K) set
+        ``"hold"``, ``"knots"``, ``"onset"`` or ``"rule"``: which found the best), ``rule``
+        (n, 4) parameters of the best braking rule (NaN on ``speed-control``), ``knots`` (n, K) set
         points (m/s) of the best knot profile, ``onset`` (n, 3): x_on (m), a (m/s^2), v_f
         (m/s) of the best onset profile, ``initial_speed`` (m/s), ``evaluations`` per episode.
     """
@@ -296,6 +343,13 @@ def optimise(
         "knots": (budget.population, budget.generations),
         "onset": (budget.onset_population, budget.onset_generations),
     }
+    rule_names = list(BRAKING_BOUNDS)
+    rule_lo = np.array([BRAKING_BOUNDS[k][0] for k in rule_names])
+    rule_hi = np.array([BRAKING_BOUNDS[k][1] for k in rule_names])
+    if short_task(task) == "braking":  # the closed-loop hold-then-brake, per episode
+        start_rule = np.array([BRAKING_DEFAULTS[k] for k in rule_names])
+        starts["rule"] = np.repeat(((start_rule - rule_lo) / (rule_hi - rule_lo))[None], n, 0)
+        sizes["rule"] = (budget.onset_population, budget.onset_generations)
     strategies = {
         fam: [
             cma.CMAEvolutionStrategy(
@@ -304,7 +358,7 @@ def optimise(
                 {
                     "popsize": sizes[fam][0],
                     "bounds": [0.0, 1.0],
-                    "seed": (seeds[i] + (0 if fam == "knots" else 7919)) % (2**31 - 1) + 1,
+                    "seed": (seeds[i] + _FAMILY_SEED[fam]) % (2**31 - 1) + 1,
                     "verbose": -9,
                 },
             )
@@ -316,6 +370,7 @@ def optimise(
     family = np.array(["hindsight"] * n, dtype=object)
     best_knots = np.column_stack([v0, np.repeat(v_hind[:, None], budget.knots - 1, axis=1)])
     best_onset = np.stack([np.full(n, x_hi), np.zeros(n), v0], axis=1)
+    best_rule = np.full((n, len(rule_names)), np.nan)
     fam_best = {fam: np.full(n, -np.inf) for fam in starts}
     # one more candidate per episode: holding the initial speed (u = 0), the plain member of
     # both families that neither search starts from
@@ -324,7 +379,7 @@ def optimise(
     family[better] = "hold"
     for key in _FIELDS:
         best[key][better] = hold[key][better]
-    for g in range(max(budget.generations, budget.onset_generations)):
+    for g in range(max(gens for _, gens in sizes.values())):
         parts, asked, meta = [], {}, []
         for fam, (pop, gens) in sizes.items():
             if g >= gens:
@@ -336,6 +391,10 @@ def optimise(
                 knots = np.column_stack([rows_v0, speeds_of(u)])
                 parts.append((len(u), SpeedProfiles(knots)))
                 meta.append((fam, pop, knots))
+            elif fam == "rule":
+                params = rule_lo + np.clip(u, 0.0, 1.0) * (rule_hi - rule_lo)
+                parts.append((len(u), BrakingRules(params, rule_names)))
+                meta.append((fam, pop, params))
             else:
                 x, a, vf = onset_of(u)
                 parts.append((len(u), OnsetProfiles(rows_v0, x, a, vf)))
@@ -359,6 +418,8 @@ def optimise(
                     fam_best[fam][i] = ret[i, j]
                     if fam == "knots":
                         best_knots[i] = params[i * pop + j]
+                    elif fam == "rule":
+                        best_rule[i] = params[i * pop + j]
                     else:
                         best_onset[i] = params[i * pop + j]
                 if ret[i, j] > best["return"][i]:
@@ -373,8 +434,9 @@ def optimise(
         "family": family,
         "knots": best_knots,
         "onset": best_onset,
+        "rule": best_rule,
         "initial_speed": v0,
-        "evaluations": np.full(n, budget.optimiser_evaluations()),
+        "evaluations": np.full(n, sum(p * g for p, g in sizes.values()) + 1),
     }
 
 
@@ -439,6 +501,8 @@ def replay(task: str, published: Mapping[str, Any], refs: Mapping[str, Any]) -> 
         if fam == "onset":
             x, a, vf = opt_p["onset"][j]
             parts.append((1, OnsetProfiles([v0_t[i]], [x], [a], [vf])))
+        elif fam == "rule":  # the published rule's parameters
+            parts.append((1, BrakingRules(opt_p["rule"][j][None], list(BRAKING_BOUNDS))))
         elif fam == "knots":  # the published profile from this episode's initial speed
             knots = np.array(opt_p["knots"][j], dtype=float)
             knots[0] = v0_t[i]

@@ -158,7 +158,8 @@ class BudgetV2:
     bootstrap_reps: int
 
     def optimiser_evaluations(self) -> int:
-        """Episodes the optimiser runs per test episode (both families and the hold)."""
+        """Episodes the optimiser runs per test episode on ``speed-control`` (both set-point
+        families and the hold); ``braking`` adds the ``rule`` family's, as many as ``onset``'s."""
         return (
             self.population * self.generations + self.onset_population * self.onset_generations + 1
         )

@@ -175,7 +175,7 @@ def test_the_optimisers_solutions_replay_and_a_replay_elsewhere_is_bounded() -> 
     np.testing.assert_allclose(same["return"][0], refs[11]["oracle"]["return"], rtol=1e-6)
     other = replay(tid, refs[11], refs[12])  # memorised solutions on unseen episodes
     assert np.all(np.isfinite(other["return"]))
-    assert set(refs[11]["optimiser"]["family"]) <= {"hindsight", "hold", "knots", "onset"}
+    assert set(refs[11]["optimiser"]["family"]) <= {"hindsight", "hold", "knots", "onset", "rule"}
 
 
 def test_ranking_agreement_compares_only_pairs_separated_on_both_sets() -> None:
