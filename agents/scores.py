@@ -36,6 +36,7 @@ __all__ = [
     "aggregate",
     "condition_normalised_score",
     "normalised_score",
+    "paired_gains",
     "ranking_agreement",
     "score_matrix",
 ]
@@ -204,4 +205,52 @@ def ranking_agreement(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]
                         sides.append(0)
                 if 0 not in sides:
                     out.append({"task": task, "pair": (k1, k2), "agree": sides[0] == sides[1]})
+    return out
+
+
+def paired_gains(
+    episodes: Sequence[Mapping[str, Any]], reference: str = "best-constant", reps: int = 2000
+) -> list[dict[str, Any]]:
+    """Each row's mean return gain over a reference row on the same episodes, with a 95 % CI.
+
+    ``episodes``: per-episode rows (``task``, ``test_seed``, ``seed``, ``policy``,
+    ``observation``, ``return``), e.g. ``vbi-bench --suite v2 --episodes-out``. The gain of an
+    episode is its return minus the reference's on that episode (common random numbers: the
+    same road, payload and initial speed), so the between-episode spread cancels; the CI is
+    the percentile bootstrap over the (run, episode) gains (a seeded generator of its own).
+    Returns one dict per (task, test seed, policy, observation): ``gain``, ``gain_lo``,
+    ``gain_hi`` (return units), ``n``.
+    """
+    ref = {
+        (e["task"], str(e["test_seed"]), str(e["seed"])): float(e["return"])
+        for e in episodes
+        if e["policy"] == reference
+    }
+    groups: dict[tuple[str, str, str, str], list[float]] = {}
+    for e in episodes:
+        if e["policy"] in (reference, "best-known"):
+            continue
+        key = (e["task"], str(e["test_seed"]), str(e["seed"]))
+        groups.setdefault((e["task"], str(e["test_seed"]), e["policy"], e["observation"]), [])
+        groups[(e["task"], str(e["test_seed"]), e["policy"], e["observation"])].append(
+            float(e["return"]) - ref[key]
+        )
+    rng = np.random.default_rng(0)
+    out = []
+    for (task, s, policy, mode), gains in groups.items():
+        g = np.asarray(gains)
+        means = g[rng.integers(0, len(g), size=(int(reps), len(g)))].mean(axis=1)
+        lo, hi = np.percentile(means, [2.5, 97.5])
+        out.append(
+            {
+                "task": task,
+                "test_seed": s,
+                "policy": policy,
+                "observation": mode,
+                "gain": float(g.mean()),
+                "gain_lo": float(lo),
+                "gain_hi": float(hi),
+                "n": len(g),
+            }
+        )
     return out

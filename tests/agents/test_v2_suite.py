@@ -9,7 +9,7 @@ from agents.bench_v2 import episodes_v2, references_v2, run_suite_v2
 from agents.evaluate import main
 from agents.references import OnsetProfiles, best_known, ladder, optimise, replay
 from agents.rollout_v1 import policy_controller, run_batch
-from agents.scores import ranking_agreement
+from agents.scores import paired_gains, ranking_agreement
 from agents.suite_v1 import SEED_SETS
 from agents.suite_v2 import (
     PUBLISHED_TEST_SEED,
@@ -201,3 +201,14 @@ def test_ranking_agreement_compares_only_pairs_separated_on_both_sets() -> None:
     pairs = ranking_agreement(rows)
     assert [(p["pair"][0][0], p["pair"][1][0], p["agree"]) for p in pairs] == [("a", "b", False)]
     assert ranking_agreement([r for r in rows if r["test_seed"] == 1]) == []
+
+
+def test_paired_gains_subtract_the_reference_on_each_episode() -> None:
+    eps = [
+        {"task": "t", "test_seed": 1, "seed": s, "policy": p, "observation": "any", "return": r}
+        for s, base in ((1, -5.0), (2, -9.0), (3, -2.0))
+        for p, r in (("best-constant", base), ("better", base + 0.25))
+    ]
+    (g,) = paired_gains(eps, reps=200)
+    assert g["policy"] == "better" and g["n"] == 3
+    assert g["gain"] == pytest.approx(0.25) and g["gain_lo"] == pytest.approx(0.25)
