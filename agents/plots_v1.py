@@ -158,8 +158,9 @@ def plot_learning_curves_v2(path: str | Path, records: Sequence[Mapping[str, Any
         for r in panels[key]:
             points = r.get("curve") or r.get("learning_curve") or []
             y = [p.get("validation_return", p.get("return_mean")) for p in points]
+            x = [p.get("train_episodes", p.get("env_steps")) for p in points]
             ax.plot(
-                [p["wall_s"] for p in points],
+                x,
                 y,
                 color=colours.get(r["observation"], "grey"),
                 lw=0.9,
