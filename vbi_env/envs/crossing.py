@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
 from gymnasium.vector import VectorEnv
 
+from vbi_env.core.response import contact_deflections, vehicle_accelerations
 from vbi_env.envs.config import CrossingConfig
 from vbi_env.envs.single import VBIEnv
 from vbi_env.envs.task import BatchedTask
@@ -21,6 +23,21 @@ class CrossingTask(BatchedTask):
     """
 
     config_class = CrossingConfig
+
+    def extra_info(self, out: dict[str, np.ndarray]) -> None:
+        """Add the drive-by readings now (docs/model.md §12), as ``simulate`` records them.
+
+        ``vehicle_acceleration`` (B, n_v): the vehicle DOF accelerations (m/s^2, rad/s^2 for a
+        pitch; upward); ``contact_deflection`` (B, n): the deck deflection under each axle
+        (m, downward; 0 off the deck).
+        """
+        sim = self.sim
+        m = sim.model
+        fv = m.known_vehicle_forces(sim.time, sim.accel, (sim.batch,))
+        out["vehicle_acceleration"] = vehicle_accelerations(m, sim.s, sim.T, fv)
+        _, deck = m.axle_positions(sim.x, sim.time, sim.direction)
+        phi = m.shapes_at(deck)[0]
+        out["contact_deflection"] = contact_deflections(phi, sim.s[:, m.iq])
 
 
 class CrossingEnv(VBIEnv, gym.Env):
@@ -55,8 +72,11 @@ class CrossingEnv(VBIEnv, gym.Env):
     truck's static response at that point is non-zero), ``im`` = daf - 1,
     ``max_dynamic_deflection`` / ``max_static_deflection`` (m, primary point), ``lift_off``,
     ``daf_monitors`` (running DAF at every monitored point), ``max_body_acceleration`` (m/s^2,
-    per axle, so far) and ``min_contact_force`` (N, per axle, so far). On the terminal step
-    these are the crossing's final values.
+    per axle, so far), ``min_contact_force`` (N, per axle, so far), and the drive-by readings
+    of the vehicle as a sensor: ``vehicle_acceleration`` (m/s^2 per vehicle DOF, rad/s^2 for
+    a pitch) and ``contact_deflection`` (m, the deck deflection under each axle), the values
+    of ``simulate(record=("vehicle_acceleration", "contact_response"))`` at the step's end.
+    On the terminal step these are the crossing's final values.
 
     **Config** (``gymnasium.make`` keywords; :meth:`default_config` lists the defaults):
     ``bridge``, ``vehicle`` (independent-axle or rigid-body, or a platoon of independent-axle
