@@ -227,10 +227,10 @@ def ladder(
         for r in dict.fromkeys(validation[1])
     }
     seeds, roads = test
-    grid = constant_grid(task, seeds, roads, speeds, config=config)
     missing = sorted(set(roads) - set(by_class))
     if missing:
         raise ValueError(f"road classes {missing} of the test set have no validation episodes")
+    grid = constant_grid(task, seeds, roads, speeds, config=config)
     rows = np.arange(len(seeds))
     hind = np.argmax(grid["return"], axis=1)
     pick = {
