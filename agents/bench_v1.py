@@ -35,7 +35,7 @@ from agents.learned_v1 import load_runs
 from agents.oracle import constant_grid, optimise_profiles
 from agents.plots_v1 import plot_pareto_v1
 from agents.plugin import load_callable
-from agents.rollout_v1 import policy_controller, run_batch
+from agents.rollout_v1 import policy_controller, run_batch, run_stats
 from agents.scores import aggregate, normalised_score, score_matrix
 from agents.suite_v1 import (
     FULL,
@@ -341,7 +341,7 @@ def _score_known(pol, task, observation, refs, budget, name):
         run_batch(task, refs["seeds"], refs["roads"], policy_controller(p), config=config)
         for p in runs
     ]
-    stats = {k: np.stack([r[k] for r in results]) for k in ("return", "daf", "travel_time")}
+    stats = run_stats(results)
     return _rows(task, name, observation, stats, refs, budget, results[0].config_hash, results)
 
 

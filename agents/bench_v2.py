@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.bench_v1 import hold
 from agents.experts import BrakingExpert, SpeedControlExpert
 from agents.learned_v1 import parse_run_stem
 from agents.oracle import constant_grid
@@ -39,7 +40,7 @@ from agents.plots_v1 import plot_learning_curves_v2, plot_pareto_v1
 from agents.plugin import load_callable
 from agents.policy_search import load_policy as load_search_policy
 from agents.references import LADDER, best_known, ladder, optimise, replay
-from agents.rollout_v1 import policy_controller, run_batch
+from agents.rollout_v1 import policy_controller, run_batch, run_stats
 from agents.scores import aggregate, condition_normalised_score, ranking_agreement, score_matrix
 from agents.suite_v1 import provenance
 from agents.suite_v2 import (
@@ -119,10 +120,7 @@ PolicyFactory = Callable[[str, str], Any]
 
 
 def _hold(task: str, observation: str) -> Callable[[np.ndarray], np.ndarray]:
-    def hold(obs: np.ndarray) -> np.ndarray:
-        """u = 0 on every row: the actuator holds the initial speed."""
-        return np.zeros((np.asarray(obs).shape[0], 1), dtype=np.float32)
-
+    """The v1 suite's built-in ``hold`` (u = 0), the same in every task and mode."""
     return hold
 
 
@@ -246,11 +244,7 @@ def _play(task, runs, observation, refs, config=None):
         run_batch(task, refs["seeds"], refs["roads"], policy_controller(p), config=cfg)
         for p in runs
     ]
-    stats = {k: np.stack([r[k] for r in results]) for k in ("return", "daf", "travel_time")}
-    stats["payload"] = results[0]["payload"]
-    stats["initial_speed"] = results[0]["initial_speed"]
-    stats["config_hash"] = results[0].config_hash
-    return stats
+    return run_stats(results)
 
 
 def _summary(base, stats, scores, roads, order, reps, beats):

@@ -60,7 +60,7 @@ from agents.experts import (
     hold_action,
 )
 from agents.oracle import SpeedProfiles, constant_grid
-from agents.rollout_v1 import run_batch
+from agents.rollout_v1 import run_batch, run_stats
 from agents.suite_v2 import BudgetV2, short_task
 
 __all__ = [
@@ -510,8 +510,4 @@ def replay(task: str, published: Mapping[str, Any], refs: Mapping[str, Any]) -> 
         else:  # a held speed: the published hindsight constant, or the initial speed
             v = published["hindsight_speed"][j] if fam == "hindsight" else v0_t[i]
             parts.append((1, SpeedProfiles(np.array([[v]], dtype=float))))
-    out = run_batch(task, refs["seeds"], refs["roads"], Families(parts))
-    stats = {k: out[k][None, :] for k in ("return", "daf", "travel_time")}
-    stats.update(payload=out["payload"], initial_speed=out["initial_speed"])
-    stats["config_hash"] = out.config_hash
-    return stats
+    return run_stats([run_batch(task, refs["seeds"], refs["roads"], Families(parts))])

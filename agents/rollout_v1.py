@@ -18,7 +18,14 @@ import numpy as np
 from agents.suite_v1 import config_hash, task_id
 from agents.suite_v2 import TASKS_V2, task_id_v2
 
-__all__ = ["EPISODE_FIELDS_V1", "Batch", "control_id", "policy_controller", "run_batch"]
+__all__ = [
+    "EPISODE_FIELDS_V1",
+    "Batch",
+    "control_id",
+    "policy_controller",
+    "run_batch",
+    "run_stats",
+]
 
 #: per-episode fields of :func:`run_batch`
 EPISODE_FIELDS_V1: tuple[str, ...] = (
@@ -180,3 +187,16 @@ def run_batch(
     finally:
         venv.close()
     return out
+
+
+def run_stats(results: Sequence[Batch]) -> dict[str, Any]:
+    """The scored statistics of one or more runs on the same episodes (one :class:`Batch`
+    each): ``return``, ``daf``, ``travel_time`` stacked (runs, n); ``payload`` and
+    ``initial_speed`` (n,) and ``config_hash`` of the first (the same episodes, the same env)."""
+    stats: dict[str, Any] = {
+        k: np.stack([r[k] for r in results]) for k in ("return", "daf", "travel_time")
+    }
+    stats["payload"] = results[0]["payload"]
+    stats["initial_speed"] = results[0]["initial_speed"]
+    stats["config_hash"] = results[0].config_hash
+    return stats
